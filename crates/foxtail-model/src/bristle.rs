@@ -1,0 +1,352 @@
+//! The linkage-spring bristle (paper section 2.2 and Appendix A).
+//!
+//! A bristle of length L is n rigid links of length l = L/n joined by torsional
+//! springs. Spring 1 (body to link 1) has k_1 = 6 n^2 E I / ((3n - 1) L) (eq. 3),
+//! every other spring k_else = n E I / L (eq. 4); with n = 1 this is the
+//! cantilever's tip stiffness 3EI/L.
+//!
+//! Angles follow MODEL.md: theta_i is link i's absolute angle from the wall's inward
+//! normal (straight down for a lower bristle), positive when the link leans
+//! backward. A lower bristle's joints are p_i = p_{i-1} + l (-sin theta_i, -cos theta_i).
+//! The potential is
+//!   U = k_1/2 (theta_1 - phi - theta_ref)^2 + sum_{i>=2} k_else/2 (theta_i - theta_{i-1})^2
+//!     + sum_i m g y_ci,
+//! with y_ci the height of link i's centre. Gradients and Hessians are exact.
+
+use crate::error::{positive, ModelError};
+use crate::material::Material;
+
+/// Shape of one bristle, in SI units.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BristleGeometry {
+    /// Bristle length L, m. Table 1: 15e-3.
+    pub length_m: f64,
+    /// Width b (out of plane), m. Table 1: 0.4e-3.
+    pub width_m: f64,
+    /// Thickness h (in the bending plane), m. Table 1: 0.4e-3.
+    pub thickness_m: f64,
+    /// Rest angle theta_ref relative to the body, rad. Table 1: 15 deg.
+    pub theta_ref_rad: f64,
+    /// Number of rigid links n (>= 1). The paper's studies use 10.
+    pub n_links: usize,
+}
+
+impl Default for BristleGeometry {
+    fn default() -> Self {
+        BristleGeometry {
+            length_m: 15e-3,
+            width_m: 0.4e-3,
+            thickness_m: 0.4e-3,
+            theta_ref_rad: 15f64.to_radians(),
+            n_links: 10,
+        }
+    }
+}
+
+impl BristleGeometry {
+    /// Second moment of area of the rectangular section, I = b h^3 / 12, m^4.
+    pub fn second_moment_m4(&self) -> f64 {
+        self.width_m * self.thickness_m.powi(3) / 12.0
+    }
+
+    /// Validate every field.
+    pub fn validate(&self) -> Result<(), ModelError> {
+        positive("bristle.length_mm", self.length_m)?;
+        positive("bristle.width_mm", self.width_m)?;
+        positive("bristle.thickness_mm", self.thickness_m)?;
+        if self.n_links == 0 {
+            return Err(ModelError::out_of_range(
+                "bristle.n_links",
+                0.0,
+                "must be an integer >= 1",
+            ));
+        }
+        if self.n_links > 200 {
+            return Err(ModelError::out_of_range(
+                "bristle.n_links",
+                self.n_links as f64,
+                "must be at most 200 (beyond that the chain is converged and only slower)",
+            ));
+        }
+        if !self.theta_ref_rad.is_finite()
+            || self.theta_ref_rad.abs() >= std::f64::consts::FRAC_PI_2
+        {
+            return Err(ModelError::out_of_range(
+                "bristle.theta_ref_deg",
+                self.theta_ref_rad.to_degrees(),
+                "must be strictly between -90 and 90 degrees",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// A bristle discretised as a linkage-spring chain: the numbers the mechanics needs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinkageSpring {
+    /// Number of links n.
+    pub n_links: usize,
+    /// Link length l = L / n, m.
+    pub link_length_m: f64,
+    /// Link mass m = rho b h l, kg.
+    pub link_mass_kg: f64,
+    /// Link moment of inertia about its centre, m l^2 / 12, kg m^2.
+    pub link_inertia_kg_m2: f64,
+    /// Root spring stiffness k_1 (eq. 3), N m/rad.
+    pub k_root_n_m_per_rad: f64,
+    /// Stiffness of every other spring k_else (eq. 4), N m/rad.
+    pub k_else_n_m_per_rad: f64,
+    /// Rest angle theta_ref, rad.
+    pub theta_ref_rad: f64,
+    /// Bending stiffness E I actually used (after any stiffness ratio), N m^2.
+    pub bending_stiffness_n_m2: f64,
+    /// Total length L, m.
+    pub length_m: f64,
+}
+
+impl LinkageSpring {
+    /// Build the chain from geometry and material. `stiffness_ratio` scales both
+    /// spring stiffnesses (the paper's figure 10 "stiffness ratio"), 1 for Table 1.
+    pub fn from_material(
+        geometry: &BristleGeometry,
+        material: &Material,
+        stiffness_ratio: f64,
+    ) -> Result<Self, ModelError> {
+        geometry.validate()?;
+        positive("bristle.stiffness_ratio", stiffness_ratio)?;
+        let n = geometry.n_links as f64;
+        let length = geometry.length_m;
+        let l = length / n;
+        let ei = material.youngs_modulus_pa * geometry.second_moment_m4() * stiffness_ratio;
+        let mass = material.density_kg_m3 * geometry.width_m * geometry.thickness_m * l;
+        Ok(LinkageSpring {
+            n_links: geometry.n_links,
+            link_length_m: l,
+            link_mass_kg: mass,
+            link_inertia_kg_m2: mass * l * l / 12.0,
+            // eq. 3
+            k_root_n_m_per_rad: 6.0 * n * n * ei / ((3.0 * n - 1.0) * length),
+            // eq. 4
+            k_else_n_m_per_rad: n * ei / length,
+            theta_ref_rad: geometry.theta_ref_rad,
+            bending_stiffness_n_m2: ei,
+            length_m: length,
+        })
+    }
+
+    /// Stiffness of spring i (0-based: 0 is the root spring).
+    #[inline]
+    pub fn spring_stiffness(&self, i: usize) -> f64 {
+        if i == 0 {
+            self.k_root_n_m_per_rad
+        } else {
+            self.k_else_n_m_per_rad
+        }
+    }
+
+    /// Tip position relative to the root for a lower bristle, (dx, dy) in m.
+    pub fn tip_offset_m(&self, theta: &[f64]) -> (f64, f64) {
+        let l = self.link_length_m;
+        theta
+            .iter()
+            .fold((0.0, 0.0), |(x, y), t| (x - l * t.sin(), y - l * t.cos()))
+    }
+
+    /// Joint positions relative to the root for a lower bristle, p_0 = (0, 0) first.
+    pub fn joint_positions_m(&self, theta: &[f64]) -> Vec<(f64, f64)> {
+        let l = self.link_length_m;
+        let mut p = Vec::with_capacity(theta.len() + 1);
+        let (mut x, mut y) = (0.0, 0.0);
+        p.push((x, y));
+        for t in theta {
+            x -= l * t.sin();
+            y -= l * t.cos();
+            p.push((x, y));
+        }
+        p
+    }
+
+    /// Elastic energy of the springs, J, with body rotation `phi_rad`.
+    pub fn elastic_energy_j(&self, theta: &[f64], phi_rad: f64) -> f64 {
+        let mut e =
+            0.5 * self.k_root_n_m_per_rad * (theta[0] - phi_rad - self.theta_ref_rad).powi(2);
+        for w in theta.windows(2) {
+            e += 0.5 * self.k_else_n_m_per_rad * (w[1] - w[0]).powi(2);
+        }
+        e
+    }
+
+    /// Relative rotation of spring i (0-based), rad: theta_1 - phi - theta_ref for the
+    /// root, theta_{i+1} - theta_i otherwise.
+    #[inline]
+    pub fn spring_rotation_rad(&self, theta: &[f64], phi_rad: f64, i: usize) -> f64 {
+        if i == 0 {
+            theta[0] - phi_rad - self.theta_ref_rad
+        } else {
+            theta[i] - theta[i - 1]
+        }
+    }
+
+    /// Gravitational energy of the links relative to the root height, J, for a lower
+    /// bristle under gravity `g_m_s2` pointing -y: sum m g y_ci.
+    pub fn gravity_energy_j(&self, theta: &[f64], g_m_s2: f64) -> f64 {
+        let l = self.link_length_m;
+        let mut y = 0.0;
+        let mut e = 0.0;
+        for t in theta {
+            let c = t.cos();
+            e += self.link_mass_kg * g_m_s2 * (y - 0.5 * l * c);
+            y -= l * c;
+        }
+        e
+    }
+
+    /// Add the gradient of elastic + gravity energy with respect to theta into `grad`.
+    pub fn add_potential_gradient(
+        &self,
+        theta: &[f64],
+        phi_rad: f64,
+        g_m_s2: f64,
+        grad: &mut [f64],
+    ) {
+        let n = theta.len();
+        let (k1, ke) = (self.k_root_n_m_per_rad, self.k_else_n_m_per_rad);
+        grad[0] += k1 * (theta[0] - phi_rad - self.theta_ref_rad);
+        for i in 1..n {
+            let m = ke * (theta[i] - theta[i - 1]);
+            grad[i] += m;
+            grad[i - 1] -= m;
+        }
+        let mgl = self.link_mass_kg * g_m_s2 * self.link_length_m;
+        for (j, t) in theta.iter().enumerate() {
+            // link j lifts its own centre by half and every link below it fully
+            grad[j] += mgl * t.sin() * ((n - j) as f64 - 0.5);
+        }
+    }
+
+    /// Add the Hessian of elastic + gravity energy into `hess` (row-major n x n).
+    pub fn add_potential_hessian(&self, theta: &[f64], g_m_s2: f64, hess: &mut [f64]) {
+        self.add_potential_hessian_strided(theta, g_m_s2, hess, theta.len());
+    }
+
+    /// As [`Self::add_potential_hessian`], into the top-left block of a row-major
+    /// matrix with row stride `stride` (>= n).
+    pub fn add_potential_hessian_strided(
+        &self,
+        theta: &[f64],
+        g_m_s2: f64,
+        hess: &mut [f64],
+        stride: usize,
+    ) {
+        let n = stride;
+        let links = theta.len();
+        let (k1, ke) = (self.k_root_n_m_per_rad, self.k_else_n_m_per_rad);
+        hess[0] += k1;
+        for i in 1..links {
+            hess[i * n + i] += ke;
+            hess[(i - 1) * n + (i - 1)] += ke;
+            hess[i * n + i - 1] -= ke;
+            hess[(i - 1) * n + i] -= ke;
+        }
+        let mgl = self.link_mass_kg * g_m_s2 * self.link_length_m;
+        for (j, t) in theta.iter().enumerate() {
+            hess[j * n + j] += mgl * t.cos() * ((links - j) as f64 - 0.5);
+        }
+    }
+
+    /// Spring stiffness matrix K (row-major n x n) of the chain clamped at its root:
+    /// the Hessian of the elastic energy alone, constant in theta.
+    pub fn stiffness_matrix(&self) -> Vec<f64> {
+        let n = self.n_links;
+        let mut k = vec![0.0; n * n];
+        let zeros = vec![0.0; n];
+        self.add_potential_hessian(&zeros, 0.0, &mut k);
+        k
+    }
+
+    /// Mass matrix (row-major n x n) of the chain clamped at its root, linearised
+    /// about the straight shape (all angles equal): M_ij = m l^2 (n - max(i,j) - 1/2)
+    /// for i != j and m l^2 (n - i - 2/3) on the diagonal (0-based indices).
+    pub fn linear_mass_matrix(&self) -> Vec<f64> {
+        let n = self.n_links;
+        let ml2 = self.link_mass_kg * self.link_length_m.powi(2);
+        let mut m = vec![0.0; n * n];
+        for i in 0..n {
+            for j in 0..n {
+                let k = i.max(j);
+                m[i * n + j] = if i == j {
+                    ml2 * ((n - i) as f64 - 1.0 + 1.0 / 3.0)
+                } else {
+                    ml2 * ((n - k) as f64 - 0.5)
+                };
+            }
+        }
+        m
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn chain(n: usize) -> LinkageSpring {
+        let g = BristleGeometry {
+            n_links: n,
+            ..BristleGeometry::default()
+        };
+        LinkageSpring::from_material(&g, &Material::PLA, 1.0).unwrap()
+    }
+
+    #[test]
+    fn one_link_is_the_cantilever_tip_stiffness() {
+        let g = BristleGeometry::default();
+        let c = chain(1);
+        let ei = Material::PLA.youngs_modulus_pa * g.second_moment_m4();
+        assert!((c.k_root_n_m_per_rad - 3.0 * ei / g.length_m).abs() < 1e-15 * ei);
+    }
+
+    #[test]
+    fn table1_second_moment_and_link_mass() {
+        let g = BristleGeometry::default();
+        // Table 1: I = 2.13e-3 mm^4
+        assert!((g.second_moment_m4() * 1e12 - 2.1333e-3).abs() < 1e-6);
+        // MODEL.md: about 3e-7 kg per link with 10 links
+        let m = chain(10).link_mass_kg;
+        assert!((m - 2.976e-7).abs() < 1e-10, "{m}");
+    }
+
+    #[test]
+    fn gradient_and_hessian_match_finite_differences() {
+        let c = chain(6);
+        let theta = [0.3, -0.2, 0.5, 1.1, -0.7, 0.05];
+        let n = theta.len();
+        let energy = |t: &[f64]| c.elastic_energy_j(t, 0.1) + c.gravity_energy_j(t, 9.81);
+        let mut grad = vec![0.0; n];
+        c.add_potential_gradient(&theta, 0.1, 9.81, &mut grad);
+        let mut hess = vec![0.0; n * n];
+        c.add_potential_hessian(&theta, 9.81, &mut hess);
+        let h = 1e-6;
+        for i in 0..n {
+            let mut tp = theta;
+            let mut tm = theta;
+            tp[i] += h;
+            tm[i] -= h;
+            let fd = (energy(&tp) - energy(&tm)) / (2.0 * h);
+            assert!(
+                (fd - grad[i]).abs() < 1e-8 * grad[i].abs().max(1e-4),
+                "grad {i}"
+            );
+            let mut gp = vec![0.0; n];
+            let mut gm = vec![0.0; n];
+            c.add_potential_gradient(&tp, 0.1, 9.81, &mut gp);
+            c.add_potential_gradient(&tm, 0.1, 9.81, &mut gm);
+            for j in 0..n {
+                let fd = (gp[j] - gm[j]) / (2.0 * h);
+                assert!(
+                    (fd - hess[j * n + i]).abs() < 1e-7 * c.k_root_n_m_per_rad,
+                    "hess {j},{i}"
+                );
+            }
+        }
+    }
+}

@@ -1,0 +1,162 @@
+//! Wall contact at a bristle tip: the linear Kelvin-Voigt normal force (paper eq. 1)
+//! and the regularised Coulomb friction (paper eq. 2), as pure functions.
+//!
+//! Both are written for a penetration `d` (positive into the wall) and a tangential
+//! slip velocity `v` of the tip relative to the wall, so the same functions serve the
+//! lower wall (d = y_G - y_E) and the upper wall (d = y_E - H).
+
+use crate::error::{non_negative, positive, ModelError};
+
+/// Parameters of the ground (or pipe-wall) contact.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactLaw {
+    /// Contact stiffness K_G, N/m. Table 1: 1e4.
+    pub stiffness_n_per_m: f64,
+    /// Contact damping B_G, N s/m. Table 1: 75.
+    pub damping_n_s_per_m: f64,
+    /// Coulomb coefficient mu_k (static = kinetic), dimensionless. Table 1: 0.4.
+    pub mu_k: f64,
+    /// Characteristic velocity gamma of the friction regularisation, m/s. Table 1: 1e-6.
+    pub characteristic_velocity_m_s: f64,
+}
+
+impl Default for ContactLaw {
+    fn default() -> Self {
+        ContactLaw {
+            stiffness_n_per_m: 1.0e4,
+            damping_n_s_per_m: 75.0,
+            mu_k: 0.4,
+            characteristic_velocity_m_s: 1.0e-6,
+        }
+    }
+}
+
+impl ContactLaw {
+    /// Build a contact law, rejecting non-physical values.
+    pub fn new(
+        stiffness_n_per_m: f64,
+        damping_n_s_per_m: f64,
+        mu_k: f64,
+        characteristic_velocity_m_s: f64,
+    ) -> Result<Self, ModelError> {
+        let law = ContactLaw {
+            stiffness_n_per_m: positive("contact.ground_stiffness_n_per_m", stiffness_n_per_m)?,
+            damping_n_s_per_m: non_negative("contact.ground_damping_n_s_per_m", damping_n_s_per_m)?,
+            mu_k: non_negative("contact.mu_k", mu_k)?,
+            characteristic_velocity_m_s: positive(
+                "contact.characteristic_velocity_mm_s",
+                characteristic_velocity_m_s,
+            )?,
+        };
+        if law.mu_k > 10.0 {
+            return Err(ModelError::out_of_range(
+                "contact.mu_k",
+                mu_k,
+                "must be between 0 and 10 (a Coulomb coefficient)",
+            ));
+        }
+        Ok(law)
+    }
+
+    /// Normal force N, N, for penetration `d_m` (m) and penetration rate `d_rate_m_s`
+    /// (m/s): N = K_G d + B_G d_dot for d > 0, else 0 (eq. 1), clamped at N >= 0 so a
+    /// wall never pulls (MODEL.md choice).
+    #[inline]
+    pub fn normal_force_n(&self, d_m: f64, d_rate_m_s: f64) -> f64 {
+        if d_m > 0.0 {
+            (self.stiffness_n_per_m * d_m + self.damping_n_s_per_m * d_rate_m_s).max(0.0)
+        } else {
+            0.0
+        }
+    }
+
+    /// Partial derivatives (dN/dd, dN/dd_rate) of [`Self::normal_force_n`], for Jacobians.
+    #[inline]
+    pub fn normal_force_partials(&self, d_m: f64, d_rate_m_s: f64) -> (f64, f64) {
+        if d_m > 0.0 && self.stiffness_n_per_m * d_m + self.damping_n_s_per_m * d_rate_m_s > 0.0 {
+            (self.stiffness_n_per_m, self.damping_n_s_per_m)
+        } else {
+            (0.0, 0.0)
+        }
+    }
+
+    /// Elastic normal force only (no rate term): the static contact law K_G max(d, 0).
+    #[inline]
+    pub fn static_normal_force_n(&self, d_m: f64) -> f64 {
+        self.stiffness_n_per_m * d_m.max(0.0)
+    }
+
+    /// Friction force along the wall on the tip, N, for slip velocity `v_m_s` of the
+    /// tip relative to the wall and normal force `normal_n` (eq. 2):
+    /// F_R = -mu_k N sat(v / gamma), sat(s) = clamp(s, -1, 1).
+    #[inline]
+    pub fn friction_force_n(&self, normal_n: f64, v_m_s: f64) -> f64 {
+        -self.mu_k * normal_n * saturate(v_m_s / self.characteristic_velocity_m_s)
+    }
+
+    /// Partial derivatives (dF/dN, dF/dv) of [`Self::friction_force_n`].
+    #[inline]
+    pub fn friction_force_partials(&self, normal_n: f64, v_m_s: f64) -> (f64, f64) {
+        let s = v_m_s / self.characteristic_velocity_m_s;
+        let dfdv = if s.abs() < 1.0 {
+            -self.mu_k * normal_n / self.characteristic_velocity_m_s
+        } else {
+            0.0
+        };
+        (-self.mu_k * saturate(s), dfdv)
+    }
+
+    /// Penetration a contact force `normal_n` needs on the elastic contact: N / K_G.
+    #[inline]
+    pub fn penetration_for_force_m(&self, normal_n: f64) -> f64 {
+        normal_n / self.stiffness_n_per_m
+    }
+}
+
+/// sat(s) = clamp(s, -1, 1), the regularised sign of eq. 2.
+#[inline]
+pub fn saturate(s: f64) -> f64 {
+    s.clamp(-1.0, 1.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wall_never_pulls_and_is_zero_out_of_contact() {
+        let law = ContactLaw::default();
+        assert_eq!(law.normal_force_n(-1e-6, 0.0), 0.0);
+        assert_eq!(law.normal_force_n(1e-6, -1.0), 0.0);
+        assert!((law.normal_force_n(1e-6, 0.0) - 1e-2).abs() < 1e-15);
+    }
+
+    #[test]
+    fn friction_opposes_slip_and_saturates() {
+        let law = ContactLaw::default();
+        assert!((law.friction_force_n(1.0, 1.0) + 0.4).abs() < 1e-15);
+        assert!((law.friction_force_n(1.0, -1.0) - 0.4).abs() < 1e-15);
+        // Half the characteristic velocity gives half the Coulomb force.
+        assert!((law.friction_force_n(1.0, 0.5e-6) + 0.2).abs() < 1e-12);
+    }
+
+    #[test]
+    fn partials_match_finite_differences() {
+        let law = ContactLaw::default();
+        let (n, v) = (0.3, 0.3e-6);
+        let h = 1e-12;
+        let (dn, dv) = law.friction_force_partials(n, v);
+        let fd_n = (law.friction_force_n(n + 1e-6, v) - law.friction_force_n(n - 1e-6, v)) / 2e-6;
+        let fd_v = (law.friction_force_n(n, v + h) - law.friction_force_n(n, v - h)) / (2.0 * h);
+        assert!((dn - fd_n).abs() < 1e-9);
+        assert!((dv - fd_v).abs() / dv.abs() < 1e-4);
+    }
+
+    #[test]
+    fn rejects_negative_friction() {
+        assert!(matches!(
+            ContactLaw::new(1e4, 75.0, -0.1, 1e-6),
+            Err(ModelError::OutOfRange { ref field, .. }) if field == "contact.mu_k"
+        ));
+    }
+}

@@ -1,0 +1,31 @@
+//! The foxtail physical model: materials, linkage-spring bristles, the contact and
+//! friction laws of the ground, and the configuration that describes them.
+//!
+//! This crate knows nothing about solvers. It provides the quantities the statics
+//! and dynamics crates are built from:
+//!
+//! - [`material`]: bulk material properties (Table 1 of Lee et al., Biomimetics 2024).
+//! - [`bristle`]: the linkage-spring bristle (paper section 2.2, eq. 3 and 4,
+//!   Appendix A): stiffnesses, link masses, chain kinematics, and the elastic and
+//!   gravitational potential with its gradient and Hessian.
+//! - [`contact`]: the Kelvin-Voigt normal force (eq. 1) and regularised Coulomb
+//!   friction (eq. 2) as pure functions with their derivatives.
+//! - [`config`]: the JSON description of a bristle setup, validated at load.
+//!
+//! Frames and signs follow `MODEL.md`: x forward, y up, link angles measured from
+//! the wall's inward normal, positive when the link leans backward.
+
+pub mod bristle;
+pub mod config;
+pub mod contact;
+pub mod error;
+pub mod material;
+
+pub use bristle::{BristleGeometry, LinkageSpring};
+pub use config::{BristleSetup, BristleSetupConfig, TABLE1_JSON};
+pub use contact::ContactLaw;
+pub use error::ModelError;
+pub use material::Material;
+
+/// Standard gravity, m/s^2 (MODEL.md).
+pub const STANDARD_GRAVITY_M_S2: f64 = 9.81;

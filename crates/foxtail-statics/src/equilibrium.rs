@@ -1,0 +1,349 @@
+//! Equilibria at a fixed body height: load cases, branch labels, stability verdicts,
+//! and the branch search from several start shapes.
+//!
+//! Stability (MODEL.md): for the neutral case the Hessian of the total potential
+//! (with the contact spring) decides. For sliding cases the friction follows N, a
+//! circulatory load, so the verdict comes from the eigenvalues of the unsymmetric
+//! tangent stiffness dR/dtheta with F_x = +-mu_k N(theta): stable when every
+//! eigenvalue has a positive real part. On the rigid ground the same matrices are
+//! formed with a stiff contact spring (1e4 k_else / l^2), whose extra eigenvalue is
+//! large and positive and whose others tend to those of the constrained problem.
+
+use foxtail_model::BristleSetup;
+use serde::Serialize;
+
+use crate::linalg::{eigenvalues, symmetric_eigenvalues};
+use crate::newton::{newton_solve, NewtonReport, NewtonSettings, NewtonWorkspace};
+use crate::system::{EquilibriumSystem, NormalMode, TangentialMode};
+
+/// The three tip-load cases of MODEL.md.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LoadCase {
+    /// F_x = 0: no horizontal load.
+    Neutral,
+    /// Body slides forward: F_x = -mu_k N.
+    Forward,
+    /// Body slides backward: F_x = +mu_k N.
+    Backward,
+}
+
+impl LoadCase {
+    /// F_x / N for this case.
+    pub fn friction_ratio(self, mu_k: f64) -> f64 {
+        match self {
+            LoadCase::Neutral => 0.0,
+            LoadCase::Forward => -mu_k,
+            LoadCase::Backward => mu_k,
+        }
+    }
+
+    /// All three.
+    pub const ALL: [LoadCase; 3] = [LoadCase::Neutral, LoadCase::Forward, LoadCase::Backward];
+}
+
+/// Qualitative shape of an equilibrium.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Branch {
+    /// Every link leans backward (theta_i >= 0).
+    Unbuckled,
+    /// Part of the bristle leans forward and the bending changes sign along it: the
+    /// paper's "S" (figure 13), the bristle folding from its middle.
+    SShape,
+    /// Folded over past the vertical in one bend: the paper's "C" (figure 13);
+    /// link angles fall monotonically from root to tip and the distal links lean
+    /// forward.
+    Buckled,
+    /// The tip does not touch the ground.
+    NoContact,
+}
+
+impl Branch {
+    /// Label from the shape. `tip_dx_m` is unused by the rule but kept in the
+    /// signature so callers pass the whole tip state.
+    pub fn classify(theta: &[f64], _tip_dx_m: f64, normal_force_n: f64) -> Branch {
+        const TOL_RAD: f64 = 1e-3;
+        if normal_force_n <= 0.0 {
+            Branch::NoContact
+        } else if theta.iter().all(|t| *t >= -TOL_RAD) {
+            Branch::Unbuckled
+        } else if theta.windows(2).all(|w| w[1] - w[0] <= TOL_RAD) {
+            Branch::Buckled
+        } else {
+            Branch::SShape
+        }
+    }
+}
+
+/// The ground model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Ground {
+    /// Compliant Kelvin-Voigt ground (eq. 1), stiffness K_G.
+    Penalty,
+    /// Rigid ground: no penetration.
+    Rigid,
+}
+
+impl Ground {
+    /// The normal mode for a root held at `body_height_m`.
+    pub fn normal_mode(self, body_height_m: f64) -> NormalMode {
+        match self {
+            Ground::Penalty => NormalMode::Penalty { body_height_m },
+            Ground::Rigid => NormalMode::Rigid { body_height_m },
+        }
+    }
+}
+
+/// A stability verdict and the criterion that gave it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Stability {
+    /// Stable or not.
+    pub stable: bool,
+    /// "hessian" (neutral, conservative) or "tangent_stiffness" (sliding).
+    pub criterion: &'static str,
+    /// Smallest eigenvalue (real part) divided by k_else.
+    pub min_eigenvalue_scaled: f64,
+}
+
+/// One static equilibrium.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Equilibrium {
+    /// Load case.
+    pub case: LoadCase,
+    /// Shape label.
+    pub branch: Branch,
+    /// Link angles theta_i, rad.
+    pub angles_rad: Vec<f64>,
+    /// Normal force N on the tip, N.
+    pub normal_force_n: f64,
+    /// Tangential force F_x on the tip, N.
+    pub friction_force_n: f64,
+    /// Tip x relative to the root, m.
+    pub tip_x_m: f64,
+    /// Tip height, m.
+    pub tip_y_m: f64,
+    /// Body (root) height, m.
+    pub body_height_m: f64,
+    /// Total potential energy (springs, gravity, contact spring), J.
+    pub energy_j: f64,
+    /// Stability verdict.
+    pub stability: Stability,
+    /// Newton iterations of the final solve.
+    pub iterations: usize,
+    /// Final scaled residual.
+    pub residual: f64,
+}
+
+/// Tangent stiffness dR/dtheta (row-major n x n) at a shape carrying normal force
+/// `normal_n` with F_x = ratio N, N following the shape with stiffness `k_contact`.
+pub fn tangent_stiffness(
+    setup: &BristleSetup,
+    theta: &[f64],
+    normal_n: f64,
+    ratio: f64,
+    k_contact: f64,
+) -> Vec<f64> {
+    let n = theta.len();
+    let l = setup.linkage.link_length_m;
+    let mut k = vec![0.0; n * n];
+    setup
+        .linkage
+        .add_potential_hessian(theta, setup.gravity_m_s2, &mut k);
+    let fx = ratio * normal_n;
+    let active = normal_n > 0.0;
+    for i in 0..n {
+        let (si, ci) = theta[i].sin_cos();
+        k[i * n + i] += l * (-fx * si - normal_n * ci);
+        if active {
+            let a = l * (ratio * ci - si);
+            for (j, tj) in theta.iter().enumerate() {
+                k[i * n + j] += -a * k_contact * l * tj.sin();
+            }
+        }
+    }
+    k
+}
+
+/// Stability of an equilibrium in `case` (see the module docs for the criterion).
+pub fn stability(
+    setup: &BristleSetup,
+    ground: Ground,
+    theta: &[f64],
+    normal_n: f64,
+    ratio: f64,
+) -> Stability {
+    let n = theta.len();
+    let kscale = setup.linkage.k_else_n_m_per_rad;
+    let k_contact = match ground {
+        Ground::Penalty => setup.contact.stiffness_n_per_m,
+        Ground::Rigid => 1e4 * kscale / setup.linkage.link_length_m.powi(2),
+    };
+    let k = tangent_stiffness(setup, theta, normal_n, ratio, k_contact);
+    let tol = 1e-9;
+    if ratio == 0.0 || normal_n <= 0.0 {
+        let min = symmetric_eigenvalues(&k, n)
+            .map(|v| v[0] / kscale)
+            .unwrap_or(f64::NAN);
+        Stability {
+            stable: min > tol,
+            criterion: "hessian",
+            min_eigenvalue_scaled: min,
+        }
+    } else {
+        let min = eigenvalues(&k, n)
+            .map(|v| v.iter().fold(f64::INFINITY, |m, (re, _)| m.min(*re)) / kscale)
+            .unwrap_or(f64::NAN);
+        Stability {
+            stable: min > tol,
+            criterion: "tangent_stiffness",
+            min_eigenvalue_scaled: min,
+        }
+    }
+}
+
+/// Assemble an [`Equilibrium`] from a converged state.
+pub fn build_equilibrium(
+    sys: &EquilibriumSystem,
+    ground: Ground,
+    case: LoadCase,
+    z: &[f64],
+    report: &NewtonReport,
+) -> Equilibrium {
+    let n = sys.n_links();
+    let theta = &z[..n];
+    let tip = report.tip;
+    let body = sys.body_height_m(&tip);
+    let ratio = match sys.tangential {
+        TangentialMode::Ratio(r) => r,
+        TangentialMode::Pinned { .. } => {
+            if tip.normal_force_n > 0.0 {
+                tip.friction_force_n / tip.normal_force_n
+            } else {
+                0.0
+            }
+        }
+    };
+    Equilibrium {
+        case,
+        branch: Branch::classify(theta, tip.tip_dx_m, tip.normal_force_n),
+        angles_rad: theta.to_vec(),
+        normal_force_n: tip.normal_force_n,
+        friction_force_n: tip.friction_force_n,
+        tip_x_m: tip.tip_dx_m,
+        tip_y_m: body + tip.tip_dy_m,
+        body_height_m: body,
+        energy_j: sys.energy_j(theta, &tip),
+        stability: stability(sys.setup, ground, theta, tip.normal_force_n, ratio),
+        iterations: report.iterations,
+        residual: report.residual,
+    }
+}
+
+/// Start shapes for the branch search: straight, folded past vertical, C and S.
+pub fn start_shapes(setup: &BristleSetup, body_height_m: f64) -> Vec<Vec<f64>> {
+    let n = setup.linkage.n_links;
+    let tr = setup.geometry.theta_ref_rad;
+    let reach =
+        ((body_height_m - setup.ground_height_m) / setup.geometry.length_m).clamp(-1.0, 1.0);
+    let alpha = reach.acos();
+    let mut shapes = vec![vec![tr; n], vec![alpha.max(tr); n], vec![-alpha; n]];
+    if n >= 2 {
+        let last = (n - 1) as f64;
+        for beta_deg in [-60.0f64, -110.0, -150.0] {
+            let beta = beta_deg.to_radians();
+            shapes.push((0..n).map(|i| tr + (beta - tr) * i as f64 / last).collect());
+        }
+        for amp in [0.9f64, 1.4] {
+            shapes.push(
+                (0..n)
+                    .map(|i| {
+                        alpha
+                            + amp * (std::f64::consts::TAU * i as f64 / last).sin().max(-1.0) * -1.0
+                    })
+                    .collect(),
+            );
+        }
+    }
+    shapes
+}
+
+/// Every distinct equilibrium found from the start shapes for `case`, plus any
+/// extra starts (e.g. the states a quasi-static path reached).
+pub fn branch_search(
+    setup: &BristleSetup,
+    ground: Ground,
+    body_height_m: f64,
+    case: LoadCase,
+    extra_starts: &[&[f64]],
+    settings: &NewtonSettings,
+    distinct_tolerance_rad: f64,
+    ws: &mut NewtonWorkspace,
+) -> Vec<Equilibrium> {
+    let n = setup.linkage.n_links;
+    let ratio = case.friction_ratio(setup.contact.mu_k);
+    let sys = EquilibriumSystem::new(
+        setup,
+        ground.normal_mode(body_height_m),
+        TangentialMode::Ratio(ratio),
+    );
+    let mut found: Vec<Equilibrium> = Vec::new();
+    let mut starts: Vec<Vec<f64>> = extra_starts.iter().map(|s| s.to_vec()).collect();
+    starts.extend(start_shapes(setup, body_height_m));
+    let mut z = vec![0.0; sys.dim()];
+    for start in starts {
+        z[..n].copy_from_slice(&start[..n]);
+        if sys.dim() > n {
+            z[n] = 1e-3;
+        }
+        let rep = newton_solve(&sys, &mut z, ws, settings);
+        if !rep.converged || (rep.tip.normal_force_n <= 0.0 && case != LoadCase::Neutral) {
+            continue;
+        }
+        if z[..n].iter().any(|t| t.abs() > std::f64::consts::PI) {
+            continue; // wrapped-around solutions are duplicates of physical ones
+        }
+        let dup = found.iter().any(|e| {
+            e.angles_rad
+                .iter()
+                .zip(&z[..n])
+                .all(|(a, b)| (a - b).abs() < distinct_tolerance_rad)
+        });
+        if !dup {
+            found.push(build_equilibrium(&sys, ground, case, &z, &rep));
+        }
+    }
+    found.sort_by(|a, b| a.energy_j.total_cmp(&b.energy_j));
+    found
+}
+
+/// Solve one equilibrium from a start shape.
+pub fn solve_equilibrium(
+    setup: &BristleSetup,
+    ground: Ground,
+    body_height_m: f64,
+    case: LoadCase,
+    start: &[f64],
+    settings: &NewtonSettings,
+    ws: &mut NewtonWorkspace,
+) -> Result<Equilibrium, crate::StaticsError> {
+    let n = setup.linkage.n_links;
+    let ratio = case.friction_ratio(setup.contact.mu_k);
+    let sys = EquilibriumSystem::new(
+        setup,
+        ground.normal_mode(body_height_m),
+        TangentialMode::Ratio(ratio),
+    );
+    let mut z = vec![1e-3; sys.dim()];
+    z[..n].copy_from_slice(&start[..n]);
+    let rep = newton_solve(&sys, &mut z, ws, settings);
+    if !rep.converged {
+        return Err(crate::StaticsError::NotConverged {
+            what: "equilibrium",
+            iterations: rep.iterations,
+            residual: rep.residual,
+        });
+    }
+    Ok(build_equilibrium(&sys, ground, case, &z, &rep))
+}

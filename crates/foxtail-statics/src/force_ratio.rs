@@ -1,0 +1,266 @@
+//! The force ratio FR = N_backward / N_forward at one body height (paper section
+//! 3.1, MODEL.md), the reference height at which the neutral state carries a given
+//! vertical force, and the critical height where the backward path changes branch.
+
+use foxtail_model::BristleSetup;
+use serde::Serialize;
+
+use crate::equilibrium::{branch_search, solve_equilibrium, Branch, Equilibrium, Ground, LoadCase};
+use crate::newton::{newton_solve, NewtonWorkspace};
+use crate::path::{slide_from_neutral, Direction, PathStatus, SlidePath};
+use crate::system::{EquilibriumSystem, NormalMode, TangentialMode};
+use crate::{StaticsError, StaticsSettings};
+
+/// The force ratio at one height.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ForceRatioReport {
+    /// Body height, m.
+    pub body_height_m: f64,
+    /// Ground model used.
+    pub ground: Ground,
+    /// The neutral (no horizontal load) equilibrium the paths start from.
+    pub neutral: Equilibrium,
+    /// Path to forward sliding.
+    pub forward: SlidePath,
+    /// Path to backward sliding.
+    pub backward: SlidePath,
+    /// N_backward / N_forward, when both slide in contact.
+    pub force_ratio: Option<f64>,
+}
+
+impl ForceRatioReport {
+    /// Whether both paths reached sliding.
+    pub fn converged(&self) -> bool {
+        self.forward.status == PathStatus::Slid && self.backward.status == PathStatus::Slid
+    }
+}
+
+fn check_height(setup: &BristleSetup, body_height_m: f64) -> Result<(), StaticsError> {
+    if !(body_height_m > setup.ground_height_m) {
+        return Err(StaticsError::HeightBelowGround {
+            height_mm: body_height_m * 1e3,
+            ground_mm: setup.ground_height_m * 1e3,
+        });
+    }
+    if body_height_m > setup.reach_height_m() {
+        return Err(StaticsError::HeightAboveReach {
+            height_mm: body_height_m * 1e3,
+            reach_mm: setup.reach_height_m() * 1e3,
+        });
+    }
+    Ok(())
+}
+
+/// The neutral equilibrium on the unbuckled branch at `body_height_m`, by Newton
+/// from `start` (default: the straight rest shape).
+pub fn neutral_equilibrium(
+    setup: &BristleSetup,
+    ground: Ground,
+    body_height_m: f64,
+    start: Option<&[f64]>,
+    settings: &StaticsSettings,
+    ws: &mut NewtonWorkspace,
+) -> Result<Equilibrium, StaticsError> {
+    check_height(setup, body_height_m)?;
+    let n = setup.linkage.n_links;
+    let rest = vec![setup.geometry.theta_ref_rad; n];
+    let first = start.filter(|s| s.len() == n).unwrap_or(&rest);
+    match solve_equilibrium(
+        setup,
+        ground,
+        body_height_m,
+        LoadCase::Neutral,
+        first,
+        &settings.newton,
+        ws,
+    ) {
+        Ok(e) => Ok(e),
+        Err(err) => {
+            // fall back: energy minimisation from the rest shape, then Newton
+            let alt = vec![setup.geometry.theta_ref_rad.max(0.3); n];
+            solve_equilibrium(
+                setup,
+                ground,
+                body_height_m,
+                LoadCase::Neutral,
+                &alt,
+                &settings.newton,
+                ws,
+            )
+            .map_err(|_| err)
+        }
+    }
+}
+
+/// The force ratio at a height: neutral state, then both quasi-static paths.
+pub fn force_ratio_at_height(
+    setup: &BristleSetup,
+    ground: Ground,
+    body_height_m: f64,
+    neutral_start: Option<&[f64]>,
+    settings: &StaticsSettings,
+    ws: &mut NewtonWorkspace,
+) -> Result<ForceRatioReport, StaticsError> {
+    let neutral = neutral_equilibrium(setup, ground, body_height_m, neutral_start, settings, ws)?;
+    let forward = slide_from_neutral(
+        setup,
+        ground,
+        body_height_m,
+        Direction::Forward,
+        &neutral.angles_rad,
+        settings,
+        ws,
+    );
+    let backward = slide_from_neutral(
+        setup,
+        ground,
+        body_height_m,
+        Direction::Backward,
+        &neutral.angles_rad,
+        settings,
+        ws,
+    );
+    let (nf, nb) = (forward.normal_force_n(), backward.normal_force_n());
+    let force_ratio =
+        if forward.status == PathStatus::Slid && backward.status == PathStatus::Slid && nf > 0.0 {
+            Some(nb / nf)
+        } else {
+            None
+        };
+    Ok(ForceRatioReport {
+        body_height_m,
+        ground,
+        neutral,
+        forward,
+        backward,
+        force_ratio,
+    })
+}
+
+/// Everything `foxtail equilibrium` reports at one height.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct EquilibriumReport {
+    /// The force ratio and the paths.
+    pub force_ratio: ForceRatioReport,
+    /// Every distinct equilibrium found in the three cases.
+    pub branches: Vec<Equilibrium>,
+}
+
+/// Force ratio plus a branch search in all three cases.
+pub fn equilibrium_report(
+    setup: &BristleSetup,
+    ground: Ground,
+    body_height_m: f64,
+    settings: &StaticsSettings,
+    ws: &mut NewtonWorkspace,
+) -> Result<EquilibriumReport, StaticsError> {
+    let fr = force_ratio_at_height(setup, ground, body_height_m, None, settings, ws)?;
+    let mut branches = Vec::new();
+    for case in LoadCase::ALL {
+        let mut extra: Vec<&[f64]> = vec![&fr.neutral.angles_rad];
+        for p in [&fr.forward, &fr.backward] {
+            if let Some(e) = &p.equilibrium {
+                extra.push(&e.angles_rad);
+            }
+        }
+        branches.extend(branch_search(
+            setup,
+            ground,
+            body_height_m,
+            case,
+            &extra,
+            &settings.newton,
+            settings.distinct_tolerance_rad,
+            ws,
+        ));
+    }
+    Ok(EquilibriumReport {
+        force_ratio: fr,
+        branches,
+    })
+}
+
+/// Body height at which the neutral unbuckled equilibrium carries normal force
+/// `normal_force_n` (the paper's "F_y = -0.001 N" is 0.001 N). Solved exactly on the
+/// dead-load formulation: with N given, the shape follows and the height is
+/// y_B = y_G - y_E,offset - N/K_G (rigid ground: without the last term).
+pub fn reference_height_m(
+    setup: &BristleSetup,
+    ground: Ground,
+    normal_force_n: f64,
+    settings: &StaticsSettings,
+    ws: &mut NewtonWorkspace,
+) -> Result<f64, StaticsError> {
+    if !(normal_force_n > 0.0) {
+        return Err(StaticsError::NonPressingForce {
+            fy_n: -normal_force_n,
+        });
+    }
+    let n = setup.linkage.n_links;
+    let sys = EquilibriumSystem::new(
+        setup,
+        NormalMode::Dead { normal_force_n },
+        TangentialMode::Ratio(0.0),
+    );
+    let mut z = vec![setup.geometry.theta_ref_rad; n];
+    let rep = newton_solve(&sys, &mut z, ws, &settings.newton);
+    if !rep.converged {
+        return Err(StaticsError::NotConverged {
+            what: "reference height",
+            iterations: rep.iterations,
+            residual: rep.residual,
+        });
+    }
+    let h = sys.body_height_m(&rep.tip);
+    Ok(match ground {
+        Ground::Penalty => h,
+        Ground::Rigid => h + setup.contact.penetration_for_force_m(normal_force_n),
+    })
+}
+
+/// A located change of the backward path's landing branch.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct CriticalPoint {
+    /// Parameter value (for heights: m) where the branch changes.
+    pub value: f64,
+    /// Branch just below `value`.
+    pub from_branch: Branch,
+    /// Branch just above `value`.
+    pub to_branch: Branch,
+}
+
+/// Bisect on body height between `lo_m` and `hi_m` (whose backward paths land on
+/// different branches) until the bracket is below `settings.critical_tolerance_m`.
+pub fn critical_height_m(
+    setup: &BristleSetup,
+    ground: Ground,
+    lo_m: f64,
+    hi_m: f64,
+    settings: &StaticsSettings,
+    ws: &mut NewtonWorkspace,
+) -> Result<Option<CriticalPoint>, StaticsError> {
+    let land = |h: f64, ws: &mut NewtonWorkspace| -> Result<Branch, StaticsError> {
+        Ok(force_ratio_at_height(setup, ground, h, None, settings, ws)?
+            .backward
+            .branch())
+    };
+    let (mut lo, mut hi) = (lo_m, hi_m);
+    let b_lo = land(lo, ws)?;
+    let b_hi = land(hi, ws)?;
+    if b_lo == b_hi {
+        return Ok(None);
+    }
+    while hi - lo > settings.critical_tolerance_m {
+        let mid = 0.5 * (lo + hi);
+        if land(mid, ws)? == b_lo {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Ok(Some(CriticalPoint {
+        value: 0.5 * (lo + hi),
+        from_branch: b_lo,
+        to_branch: b_hi,
+    }))
+}

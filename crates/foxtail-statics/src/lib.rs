@@ -1,0 +1,81 @@
+//! Static equilibria of one foxtail bristle with its body held at a fixed height
+//! (Lee et al., Biomimetics 2024, section 3.1; the physics contract is MODEL.md).
+//!
+//! The problem: find link angles theta with dU/dtheta = J_E^T (F_x, N) (paper eq. 7
+//! and 8 for one link), the tip force following the contact law (eq. 1) and, when
+//! sliding, the Coulomb friction F_x = -+mu_k N (eq. 2 at full slip).
+//!
+//! - [`system`]: the equations and their exact Jacobian in every mode (compliant,
+//!   rigid or dead-load normal force; sliding or stuck tip).
+//! - [`newton`]: damped Newton with a line search on those equations.
+//! - [`minimize`]: energy minimisation on the conservative formulations (dead load,
+//!   stuck tip): finds snap targets and cross-checks Newton.
+//! - [`equilibrium`]: load cases, branch labels, stability verdicts, branch search.
+//! - [`path`]: the quasi-static stick-then-slide path from the neutral state; this
+//!   is where the buckled branch is found.
+//! - [`force_ratio`]: FR at a height, the reference height, the critical height.
+//! - [`sweep`]: 1-D studies (paper figures 8 to 11) and 2-D maps, with continuation.
+//! - [`rigid`]: the rigid-ground equilibrium as a sequence of QPs (clarabel), the
+//!   independent cross-check of the penalty model as K_G grows.
+
+pub mod equilibrium;
+pub mod error;
+pub mod force_ratio;
+pub mod linalg;
+pub mod minimize;
+pub mod newton;
+pub mod path;
+pub mod rigid;
+pub mod sweep;
+pub mod system;
+
+pub use equilibrium::{Branch, Equilibrium, Ground, LoadCase, Stability};
+pub use error::StaticsError;
+pub use force_ratio::{
+    critical_height_m, equilibrium_report, force_ratio_at_height, reference_height_m,
+    CriticalPoint, EquilibriumReport, ForceRatioReport,
+};
+pub use newton::{NewtonSettings, NewtonWorkspace};
+pub use path::{Direction, PathStatus, SlidePath};
+
+/// Settings of the statics solvers. Lengths are in multiples of the bristle length L.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StaticsSettings {
+    /// Newton settings for every equilibrium solve.
+    pub newton: NewtonSettings,
+    /// First continuation step of the stick phase, in L. Default 0.002.
+    pub path_initial_step_lengths: f64,
+    /// Largest continuation step, in L. Default 0.03.
+    pub path_max_step_lengths: f64,
+    /// Smallest step before a fold is declared, in L. Default 1e-4.
+    pub path_min_step_lengths: f64,
+    /// How far past a fold the snap target is sought, in L. Default 1e-4.
+    pub path_snap_overshoot_lengths: f64,
+    /// Maximum body travel before giving up on slip, in L. Default 4.
+    pub path_max_travel_lengths: f64,
+    /// Maximum continuation steps. Default 2000.
+    pub path_max_steps: usize,
+    /// Tangential spring regularising the stuck tip during snap searches, N/m. Default 1e6.
+    pub stick_stiffness_n_per_m: f64,
+    /// Two equilibria are the same when every angle differs by less than this, rad. Default 1e-5.
+    pub distinct_tolerance_rad: f64,
+    /// Bracket width at which critical-point bisection stops, m. Default 1e-6 (0.001 mm).
+    pub critical_tolerance_m: f64,
+}
+
+impl Default for StaticsSettings {
+    fn default() -> Self {
+        StaticsSettings {
+            newton: NewtonSettings::default(),
+            path_initial_step_lengths: 0.002,
+            path_max_step_lengths: 0.03,
+            path_min_step_lengths: 1e-4,
+            path_snap_overshoot_lengths: 1e-4,
+            path_max_travel_lengths: 4.0,
+            path_max_steps: 2000,
+            stick_stiffness_n_per_m: 1e6,
+            distinct_tolerance_rad: 1e-5,
+            critical_tolerance_m: 1e-6,
+        }
+    }
+}

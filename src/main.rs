@@ -1,0 +1,178 @@
+//! `foxtail`: the command-line workbench for foxtail bristle robots.
+//!
+//! The CLI only parses, runs and writes: the physics lives in `foxtail-model` and
+//! `foxtail-statics`.
+
+mod config;
+mod output;
+mod plot;
+mod statics_cmd;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// Bad input: exits with code 2 and one message naming the field.
+#[derive(Debug)]
+pub struct UsageError(pub String);
+
+impl std::fmt::Display for UsageError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for UsageError {}
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "foxtail",
+    version,
+    about = "Simulate and design foxtail bristle robots (Lee et al., Biomimetics 2024)"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+/// Options shared by the statics commands.
+#[derive(clap::Args, Debug, Clone)]
+pub struct CommonArgs {
+    /// Bristle config (JSON); default: the bundled Table 1 (configs/table1.json).
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// Override a config field, e.g. --set mu_k=0.3 or --set bristle.n_links=5 (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
+    /// Ground model: penalty (compliant, K_G from the config) or rigid.
+    #[arg(long, value_name = "MODEL")]
+    pub ground: Option<String>,
+}
+
+/// How the body height is chosen.
+#[derive(clap::Args, Debug, Clone)]
+pub struct HeightArgs {
+    /// Fixed body height, mm.
+    #[arg(long, value_name = "H", conflicts_with = "fy_n")]
+    pub height_mm: Option<f64>,
+    /// Hold the body where the neutral state carries this vertical force, N
+    /// (negative presses down; the paper's studies use -0.001). Default -0.001.
+    #[arg(long, value_name = "F", allow_negative_numbers = true)]
+    pub fy_n: Option<f64>,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Static equilibria of one bristle at one height: neutral, forward and backward
+    /// sliding, the force ratio, and every branch found.
+    Equilibrium {
+        #[command(flatten)]
+        common: CommonArgs,
+        #[command(flatten)]
+        height: HeightArgs,
+        /// Print the result as one JSON object on stdout.
+        #[arg(long)]
+        json: bool,
+        /// Also write equilibrium.json and a figure of the shapes into DIR.
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+    },
+    /// 1-D force-ratio study (paper figures 8 to 11): normal forces and FR against one parameter.
+    FrSweep {
+        #[command(flatten)]
+        common: CommonArgs,
+        #[command(flatten)]
+        height: HeightArgs,
+        /// Parameter: height_mm, n_links, length_mm, stiffness_ratio, theta_ref_deg or mu_k.
+        #[arg(long, value_name = "NAME")]
+        param: String,
+        /// First value.
+        #[arg(long, allow_negative_numbers = true)]
+        from: f64,
+        /// Last value.
+        #[arg(long, allow_negative_numbers = true)]
+        to: f64,
+        /// Number of values (>= 1).
+        #[arg(long)]
+        steps: usize,
+        /// Output directory (default results/fr-sweep-NAME).
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+        /// Print the JSON on stdout instead of writing files (unless --out is also given).
+        #[arg(long)]
+        json: bool,
+    },
+    /// 2-D force-ratio heatmap over two parameters, computed in parallel.
+    FrMap {
+        #[command(flatten)]
+        common: CommonArgs,
+        #[command(flatten)]
+        height: HeightArgs,
+        /// x axis as NAME:FROM:TO:STEPS.
+        #[arg(
+            long,
+            value_name = "NAME:A:B:K",
+            default_value = "theta_ref_deg:5:40:71"
+        )]
+        x: String,
+        /// y axis as NAME:FROM:TO:STEPS.
+        #[arg(long, value_name = "NAME:A:B:K", default_value = "mu_k:0.1:0.8:71")]
+        y: String,
+        /// Output directory.
+        #[arg(long, value_name = "DIR", default_value = "results/fr-map")]
+        out: PathBuf,
+        /// Run on one thread (the numbers are identical).
+        #[arg(long)]
+        serial: bool,
+        /// Also print the JSON on stdout.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Equilibrium {
+            common,
+            height,
+            json,
+            out,
+        } => statics_cmd::equilibrium(&common, &height, json, out.as_deref()),
+        Command::FrSweep {
+            common,
+            height,
+            param,
+            from,
+            to,
+            steps,
+            out,
+            json,
+        } => statics_cmd::fr_sweep(&common, &height, &param, from, to, steps, out, json),
+        Command::FrMap {
+            common,
+            height,
+            x,
+            y,
+            out,
+            serial,
+            json,
+        } => statics_cmd::fr_map(&common, &height, &x, &y, &out, serial, json),
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            if let Some(u) = e.downcast_ref::<UsageError>() {
+                eprintln!("error: {u}");
+                ExitCode::from(2)
+            } else {
+                eprintln!("error: {e:#}");
+                ExitCode::from(1)
+            }
+        }
+    }
+}

@@ -1,0 +1,644 @@
+//! The statics commands: `equilibrium`, `fr-sweep`, `fr-map`.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use foxtail_model::config::BristleSetupConfig;
+use foxtail_model::BristleSetup;
+use foxtail_statics::sweep::{
+    force_ratio_map, linspace, sweep_1d, HeightSpec, MapReport, SweepParam, SweepReport,
+};
+use foxtail_statics::{
+    equilibrium_report, reference_height_m, Equilibrium, Ground, NewtonWorkspace, SlidePath,
+    StaticsError, StaticsSettings,
+};
+use indicatif::{ProgressBar, ProgressStyle};
+use plotters::style::RGBColor;
+use serde_json::{json, Value};
+
+use crate::config::{load, Loaded};
+use crate::output::{csv_opt, write_atomic, write_figure, write_json};
+use crate::plot::{self, Series};
+use crate::{CommonArgs, HeightArgs, UsageError};
+
+const BLUE: RGBColor = RGBColor(31, 119, 180);
+const ORANGE: RGBColor = RGBColor(255, 127, 14);
+const GREEN: RGBColor = RGBColor(44, 160, 44);
+const BLACK: RGBColor = RGBColor(20, 20, 20);
+
+/// Statics errors that come from the input are usage errors (exit 2).
+fn classify(e: StaticsError) -> anyhow::Error {
+    match e {
+        StaticsError::NotConverged { .. } | StaticsError::QpFailed { .. } => anyhow::Error::new(e),
+        other => UsageError(other.to_string()).into(),
+    }
+}
+
+fn load_common(common: &CommonArgs) -> anyhow::Result<Loaded> {
+    let mut loaded = load(common.config.as_deref(), &common.sets)?;
+    match common.ground.as_deref() {
+        None => {}
+        Some("penalty") => loaded.ground = Ground::Penalty,
+        Some("rigid") => loaded.ground = Ground::Rigid,
+        Some(o) => return Err(UsageError(format!("--ground `{o}`: use penalty or rigid")).into()),
+    }
+    Ok(loaded)
+}
+
+fn height_spec(h: &HeightArgs) -> anyhow::Result<HeightSpec> {
+    if let Some(hm) = h.height_mm {
+        if !hm.is_finite() || hm <= 0.0 {
+            return Err(
+                UsageError(format!("--height-mm {hm}: must be a positive height in mm")).into(),
+            );
+        }
+        return Ok(HeightSpec::FixedMm(hm));
+    }
+    let fy = h.fy_n.unwrap_or(-0.001);
+    if !(fy < 0.0) || !fy.is_finite() {
+        return Err(UsageError(format!(
+            "--fy-n {fy}: the vertical force must be negative (pressing down), e.g. --fy-n -0.001"
+        ))
+        .into());
+    }
+    Ok(HeightSpec::ReferenceForceN(-fy))
+}
+
+fn progress(len: u64, what: &str) -> ProgressBar {
+    let bar = ProgressBar::new(len);
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{msg} [{bar:40}] {pos}/{len} points, {elapsed} elapsed, eta {eta}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    bar.set_message(what.to_string());
+    bar
+}
+
+fn eq_json(e: &Equilibrium) -> Value {
+    json!({
+        "case": e.case,
+        "branch": e.branch,
+        "normal_force_n": e.normal_force_n,
+        "friction_force_n": e.friction_force_n,
+        "tip_x_mm": e.tip_x_m * 1e3,
+        "tip_y_mm": e.tip_y_m * 1e3,
+        "energy_j": e.energy_j,
+        "stable": e.stability.stable,
+        "stability_criterion": e.stability.criterion,
+        "min_eigenvalue_scaled": e.stability.min_eigenvalue_scaled,
+        "angles_rad": e.angles_rad,
+    })
+}
+
+fn path_json(p: &SlidePath) -> Value {
+    let mut v = match &p.equilibrium {
+        Some(e) => eq_json(e),
+        None => json!({}),
+    };
+    let obj = v.as_object_mut().expect("object");
+    obj.insert("status".into(), json!(p.status));
+    obj.insert("normal_force_n".into(), json!(p.normal_force_n()));
+    obj.insert("branch".into(), json!(p.branch()));
+    obj.insert("travel_to_slip_mm".into(), json!(p.travel_to_slip_m * 1e3));
+    obj.insert(
+        "snaps".into(),
+        json!(p
+            .snaps
+            .iter()
+            .map(|s| json!({"travel_mm": s.travel_m * 1e3, "from_branch": s.from_branch, "to_branch": s.to_branch, "energy_released_j": s.energy_released_j}))
+            .collect::<Vec<_>>()),
+    );
+    obj.insert("continuation_steps".into(), json!(p.steps));
+    v
+}
+
+fn resolve_height_m(
+    setup: &BristleSetup,
+    ground: Ground,
+    spec: HeightSpec,
+    settings: &StaticsSettings,
+    ws: &mut NewtonWorkspace,
+) -> anyhow::Result<f64> {
+    match spec {
+        HeightSpec::FixedMm(h) => Ok(h * 1e-3),
+        HeightSpec::ReferenceForceN(f) => {
+            reference_height_m(setup, ground, f, settings, ws).map_err(classify)
+        }
+    }
+}
+
+/// `foxtail equilibrium`.
+pub fn equilibrium(
+    common: &CommonArgs,
+    height: &HeightArgs,
+    json_out: bool,
+    out: Option<&Path>,
+) -> anyhow::Result<()> {
+    let loaded = load_common(common)?;
+    let setup = loaded
+        .setup
+        .resolve()
+        .map_err(|e| UsageError(e.to_string()))?;
+    let spec = height_spec(height)?;
+    let mut ws = NewtonWorkspace::default();
+    let h = resolve_height_m(&setup, loaded.ground, spec, &loaded.settings, &mut ws)?;
+    let rep = equilibrium_report(&setup, loaded.ground, h, &loaded.settings, &mut ws)
+        .map_err(classify)?;
+    let fr = &rep.force_ratio;
+    let value = json!({
+        "height_mm": h * 1e3,
+        "height_rule": spec,
+        "n_links": setup.linkage.n_links,
+        "ground": loaded.ground,
+        "neutral": eq_json(&fr.neutral),
+        "forward": path_json(&fr.forward),
+        "backward": path_json(&fr.backward),
+        "force_ratio": fr.force_ratio,
+        "branches": rep.branches.iter().map(eq_json).collect::<Vec<_>>(),
+        "config": loaded.setup,
+    });
+    if let Some(dir) = out {
+        write_json(&dir.join("equilibrium.json"), &value)?;
+        let mut shapes = Vec::new();
+        let joints = |e: &Equilibrium| -> Vec<(f64, f64)> {
+            setup
+                .linkage
+                .joint_positions_m(&e.angles_rad)
+                .into_iter()
+                .map(|(x, y)| (x * 1e3, (h + y) * 1e3))
+                .collect()
+        };
+        shapes.push(("neutral".to_string(), joints(&fr.neutral)));
+        for p in [&fr.forward, &fr.backward] {
+            if let Some(e) = &p.equilibrium {
+                shapes.push((
+                    format!("{:?} sliding ({:?})", p.direction, e.branch).to_lowercase(),
+                    joints(e),
+                ));
+            }
+        }
+        for b in &rep.branches {
+            shapes.push((
+                format!(
+                    "{:?}/{:?}{}",
+                    b.case,
+                    b.branch,
+                    if b.stability.stable {
+                        ""
+                    } else {
+                        " (unstable)"
+                    }
+                )
+                .to_lowercase(),
+                joints(b),
+            ));
+        }
+        let title = format!("Equilibrium shapes at body height {:.4} mm", h * 1e3);
+        write_figure(&dir.join("shapes.svg"), |p| {
+            plot::shapes_svg(p, &title, &shapes, setup.ground_height_m * 1e3)
+        })?;
+    }
+    if json_out {
+        println!("{}", serde_json::to_string_pretty(&value)?);
+        return Ok(());
+    }
+    let mut s = String::new();
+    writeln!(
+        s,
+        "body height {:.4} mm, {} links, {:?} ground",
+        h * 1e3,
+        setup.linkage.n_links,
+        loaded.ground
+    )?;
+    writeln!(
+        s,
+        "  neutral : N = {:.6} N  ({:?})",
+        fr.neutral.normal_force_n, fr.neutral.branch
+    )?;
+    for p in [&fr.forward, &fr.backward] {
+        writeln!(
+            s,
+            "  {:<8}: N = {:.6} N  ({:?}, {:?} after {:.3} mm of body travel, {} snap(s))",
+            format!("{:?}", p.direction).to_lowercase(),
+            p.normal_force_n(),
+            p.branch(),
+            p.status,
+            p.travel_to_slip_m * 1e3,
+            p.snaps.len()
+        )?;
+    }
+    match fr.force_ratio {
+        Some(r) => writeln!(s, "  force ratio N_backward / N_forward = {r:.4}")?,
+        None => writeln!(
+            s,
+            "  force ratio: undefined (a path did not reach sliding in contact)"
+        )?,
+    }
+    writeln!(
+        s,
+        "  {} distinct equilibria found (use --json to list them)",
+        rep.branches.len()
+    )?;
+    print!("{s}");
+    Ok(())
+}
+
+fn parse_param(name: &str) -> anyhow::Result<SweepParam> {
+    SweepParam::parse(name).ok_or_else(|| {
+        UsageError(format!(
+            "unknown parameter `{name}`: use one of {}",
+            SweepParam::ALL.map(|p| p.name()).join(", ")
+        ))
+        .into()
+    })
+}
+
+/// Check that a range of a parameter gives valid configs (endpoints suffice: the
+/// constraints are intervals).
+fn validate_range(
+    base: &BristleSetupConfig,
+    param: SweepParam,
+    a: f64,
+    b: f64,
+    steps: usize,
+    flag: &str,
+) -> anyhow::Result<()> {
+    if steps == 0 {
+        return Err(UsageError(format!("{flag}: the number of steps must be >= 1")).into());
+    }
+    if !a.is_finite() || !b.is_finite() {
+        return Err(UsageError(format!("{flag}: the range must be finite numbers")).into());
+    }
+    for v in [a, b] {
+        if param == SweepParam::HeightMm {
+            let s = base.resolve().map_err(|e| UsageError(e.to_string()))?;
+            let reach = s.reach_height_m() * 1e3;
+            if v > reach {
+                return Err(UsageError(format!(
+                    "{flag}: height_mm {v} is above the bristle's reach ({reach} mm = ground + bristle length)"
+                ))
+                .into());
+            }
+            if v <= s.ground_height_m * 1e3 {
+                return Err(
+                    UsageError(format!("{flag}: height_mm {v} must be above the ground")).into(),
+                );
+            }
+            continue;
+        }
+        if param == SweepParam::NLinks && (v < 1.0 || v.fract() != 0.0) {
+            return Err(UsageError(format!("{flag}: n_links {v} must be an integer >= 1")).into());
+        }
+        let mut c = base.clone();
+        param.apply(&mut c, v);
+        c.resolve()
+            .map_err(|e| UsageError(format!("{flag}: {} = {v}: {e}", param.name())))?;
+    }
+    Ok(())
+}
+
+fn sweep_csv(r: &SweepReport) -> String {
+    let mut s = format!(
+        "{},height_mm,normal_force_neutral_n,normal_force_forward_n,normal_force_backward_n,force_ratio,forward_branch,backward_branch,converged\n",
+        r.param.name()
+    );
+    for p in &r.points {
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{},{},{},{}",
+            p.value,
+            csv_opt(p.height_mm),
+            csv_opt(p.normal_force_neutral_n),
+            csv_opt(p.normal_force_forward_n),
+            csv_opt(p.normal_force_backward_n),
+            csv_opt(p.force_ratio),
+            p.forward_branch
+                .map(|b| json!(b).as_str().unwrap_or_default().to_string())
+                .unwrap_or_default(),
+            p.backward_branch
+                .map(|b| json!(b).as_str().unwrap_or_default().to_string())
+                .unwrap_or_default(),
+            p.converged
+        );
+    }
+    s
+}
+
+/// `foxtail fr-sweep`.
+#[allow(clippy::too_many_arguments)]
+pub fn fr_sweep(
+    common: &CommonArgs,
+    height: &HeightArgs,
+    param: &str,
+    from: f64,
+    to: f64,
+    steps: usize,
+    out: Option<PathBuf>,
+    json_out: bool,
+) -> anyhow::Result<()> {
+    let loaded = load_common(common)?;
+    let param = parse_param(param)?;
+    validate_range(&loaded.setup, param, from, to, steps, "--from/--to/--steps")?;
+    let spec = height_spec(height)?;
+    let values = linspace(from, to, steps);
+    let bar = progress(values.len() as u64, &format!("fr-sweep {}", param.name()));
+    let report = sweep_1d(
+        &loaded.setup,
+        param,
+        &values,
+        spec,
+        loaded.ground,
+        &loaded.settings,
+        &|| bar.inc(1),
+    );
+    bar.finish_and_clear();
+    let value = json!({
+        "param": report.param,
+        "height": report.height,
+        "ground": report.ground,
+        "points": report.points,
+        "critical": report.critical,
+        "config": loaded.setup,
+    });
+    let write_files = out.is_some() || !json_out;
+    if write_files {
+        let dir =
+            out.unwrap_or_else(|| PathBuf::from(format!("results/fr-sweep-{}", param.name())));
+        write_json(&dir.join("sweep.json"), &value)?;
+        write_atomic(&dir.join("sweep.csv"), sweep_csv(&report).as_bytes())?;
+        let pts =
+            |f: &dyn Fn(&foxtail_statics::sweep::SweepPoint) -> Option<f64>| -> Vec<(f64, f64)> {
+                report
+                    .points
+                    .iter()
+                    .filter_map(|p| f(p).map(|v| (p.value, v)))
+                    .collect()
+            };
+        let top = vec![
+            Series {
+                label: "forward".into(),
+                points: pts(&|p| p.normal_force_forward_n),
+                color: BLUE,
+                dashed: false,
+            },
+            Series {
+                label: "backward".into(),
+                points: pts(&|p| p.normal_force_backward_n),
+                color: ORANGE,
+                dashed: false,
+            },
+            Series {
+                label: "neutral".into(),
+                points: pts(&|p| p.normal_force_neutral_n),
+                color: GREEN,
+                dashed: true,
+            },
+        ];
+        let bottom = vec![Series {
+            label: "FR = N_backward / N_forward".into(),
+            points: pts(&|p| p.force_ratio),
+            color: BLACK,
+            dashed: false,
+        }];
+        let markers: Vec<(f64, String)> = report
+            .critical
+            .iter()
+            .map(|c| {
+                (
+                    c.value,
+                    format!("{:.4}: {:?} -> {:?}", c.value, c.from_branch, c.to_branch)
+                        .to_lowercase(),
+                )
+            })
+            .collect();
+        let title = format!("Normal force and force ratio against {}", param.name());
+        write_figure(&dir.join("sweep.svg"), |p| {
+            plot::two_panel_svg(
+                p,
+                &title,
+                param.label(),
+                "normal force (N)",
+                &top,
+                "force ratio",
+                &bottom,
+                &markers,
+            )
+        })?;
+        let failed = report.points.iter().filter(|p| !p.converged).count();
+        eprintln!(
+            "fr-sweep {}: {} points ({} unconverged), {} critical point(s); wrote {}/sweep.{{json,csv,svg}}",
+            param.name(),
+            report.points.len(),
+            failed,
+            report.critical.len(),
+            dir.display()
+        );
+        for c in &report.critical {
+            eprintln!(
+                "  backward branch changes at {} = {:.6}: {:?} -> {:?}",
+                param.name(),
+                c.value,
+                c.from_branch,
+                c.to_branch
+            );
+        }
+    }
+    if json_out {
+        println!("{}", serde_json::to_string_pretty(&value)?);
+    }
+    Ok(())
+}
+
+fn parse_axis(
+    spec: &str,
+    base: &BristleSetupConfig,
+    flag: &str,
+) -> anyhow::Result<(SweepParam, Vec<f64>)> {
+    let parts: Vec<&str> = spec.split(':').collect();
+    if parts.len() != 4 {
+        return Err(UsageError(format!(
+            "{flag} `{spec}`: expected NAME:FROM:TO:STEPS, e.g. theta_ref_deg:5:40:100"
+        ))
+        .into());
+    }
+    let param = parse_param(parts[0])?;
+    let num = |s: &str, what: &str| -> anyhow::Result<f64> {
+        s.trim().parse::<f64>().map_err(|_| {
+            UsageError(format!("{flag} `{spec}`: {what} `{s}` is not a number")).into()
+        })
+    };
+    let a = num(parts[1], "FROM")?;
+    let b = num(parts[2], "TO")?;
+    let k: usize = parts[3].trim().parse().map_err(|_| {
+        UsageError(format!(
+            "{flag} `{spec}`: STEPS `{}` must be an integer >= 1",
+            parts[3]
+        ))
+    })?;
+    validate_range(base, param, a, b, k, flag)?;
+    Ok((param, linspace(a, b, k)))
+}
+
+fn boundary_overlay(map: &MapReport, base: &BristleSetupConfig) -> Vec<(String, Vec<(f64, f64)>)> {
+    use SweepParam::{MuK, ThetaRefDeg};
+    let (xp, yp) = (map.x_param, map.y_param);
+    let label = "theta_ref = atan(mu_k)".to_string();
+    let dense = |lo: f64, hi: f64| linspace(lo, hi, 200);
+    let (x0, x1) = (map.xs[0], *map.xs.last().unwrap());
+    let (y0, y1) = (map.ys[0], *map.ys.last().unwrap());
+    let line: Vec<(f64, f64)> = match (xp, yp) {
+        (ThetaRefDeg, MuK) => dense(y0, y1)
+            .into_iter()
+            .map(|m| (m.atan().to_degrees(), m))
+            .collect(),
+        (MuK, ThetaRefDeg) => dense(x0, x1)
+            .into_iter()
+            .map(|m| (m, m.atan().to_degrees()))
+            .collect(),
+        (ThetaRefDeg, _) => {
+            let t = base.contact.mu_k.atan().to_degrees();
+            vec![(t, y0), (t, y1)]
+        }
+        (_, ThetaRefDeg) => {
+            let t = base.contact.mu_k.atan().to_degrees();
+            vec![(x0, t), (x1, t)]
+        }
+        (MuK, _) => {
+            let m = base.bristle.theta_ref_deg.to_radians().tan();
+            vec![(m, y0), (m, y1)]
+        }
+        (_, MuK) => {
+            let m = base.bristle.theta_ref_deg.to_radians().tan();
+            vec![(x0, m), (x1, m)]
+        }
+        _ => Vec::new(),
+    };
+    let (xl, xh) = (x0.min(x1), x0.max(x1));
+    let (yl, yh) = (y0.min(y1), y0.max(y1));
+    let inside: Vec<(f64, f64)> = line
+        .into_iter()
+        .filter(|(x, y)| *x >= xl && *x <= xh && *y >= yl && *y <= yh)
+        .collect();
+    if inside.len() >= 2 {
+        vec![(label, inside)]
+    } else {
+        Vec::new()
+    }
+}
+
+/// `foxtail fr-map`.
+#[allow(clippy::too_many_arguments)]
+pub fn fr_map(
+    common: &CommonArgs,
+    height: &HeightArgs,
+    x: &str,
+    y: &str,
+    out: &Path,
+    serial: bool,
+    json_out: bool,
+) -> anyhow::Result<()> {
+    let loaded = load_common(common)?;
+    let (xp, xs) = parse_axis(x, &loaded.setup, "--x")?;
+    let (yp, ys) = parse_axis(y, &loaded.setup, "--y")?;
+    if xp == yp {
+        return Err(UsageError(format!(
+            "--x and --y both sweep `{}`: choose two different parameters",
+            xp.name()
+        ))
+        .into());
+    }
+    let spec = height_spec(height)?;
+    let bar = progress((xs.len() * ys.len()) as u64, "fr-map");
+    let t0 = std::time::Instant::now();
+    let map = force_ratio_map(
+        &loaded.setup,
+        xp,
+        &xs,
+        yp,
+        &ys,
+        spec,
+        loaded.ground,
+        &loaded.settings,
+        !serial,
+        &|| bar.inc(1),
+    );
+    bar.finish_and_clear();
+    let wall = t0.elapsed().as_secs_f64();
+    let failed = map.points.iter().filter(|p| !p.converged).count();
+    let value = json!({
+        "x_param": map.x_param,
+        "y_param": map.y_param,
+        "xs": map.xs,
+        "ys": map.ys,
+        "height": map.height,
+        "ground": map.ground,
+        "force_ratio": map.force_ratios(),
+        "points": map.points,
+        "unconverged_points": failed,
+        "wall_time_s": wall,
+        "config": loaded.setup,
+    });
+    write_json(&out.join("map.json"), &value)?;
+    let mut csv = format!(
+        "{},{},height_mm,normal_force_forward_n,normal_force_backward_n,force_ratio,backward_branch,converged\n",
+        xp.name(),
+        yp.name()
+    );
+    for p in &map.points {
+        let _ = writeln!(
+            csv,
+            "{},{},{},{},{},{},{},{}",
+            p.value,
+            p.value_y.unwrap_or_default(),
+            csv_opt(p.height_mm),
+            csv_opt(p.normal_force_forward_n),
+            csv_opt(p.normal_force_backward_n),
+            csv_opt(p.force_ratio),
+            p.backward_branch
+                .map(|b| json!(b).as_str().unwrap_or_default().to_string())
+                .unwrap_or_default(),
+            p.converged
+        );
+    }
+    write_atomic(&out.join("map.csv"), csv.as_bytes())?;
+    let overlays = boundary_overlay(&map, &loaded.setup);
+    let title = format!(
+        "Force ratio N_backward / N_forward ({} links)",
+        loaded.setup.bristle.n_links
+    );
+    let values = map.force_ratios();
+    let png = out.join("map.png");
+    let svg = out.join("map.svg");
+    let png_tmp = crate::output::temp_path(&png).with_extension("tmp.png");
+    let svg_tmp = crate::output::temp_path(&svg).with_extension("tmp.svg");
+    plot::heatmap(
+        &png_tmp,
+        &svg_tmp,
+        &title,
+        xp.label(),
+        yp.label(),
+        &xs,
+        &ys,
+        &values,
+        "force ratio",
+        &overlays,
+    )?;
+    std::fs::rename(&png_tmp, &png)?;
+    std::fs::rename(&svg_tmp, &svg)?;
+    eprintln!(
+        "fr-map {} x {}: {} points ({} unconverged) in {:.2} s; wrote {}/map.{{json,csv,png,svg}}",
+        xp.name(),
+        yp.name(),
+        map.points.len(),
+        failed,
+        wall,
+        out.display()
+    );
+    if json_out {
+        println!("{}", serde_json::to_string_pretty(&value)?);
+    }
+    Ok(())
+}
