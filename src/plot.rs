@@ -29,7 +29,7 @@ static FONT_BYTES: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 /// Outcome of the one-time font registration.
 static FONT_REGISTERED: OnceLock<bool> = OnceLock::new();
 
-/// Size of the line-plot and two-panel SVG figures, in pixels.
+/// Size of the single-panel line-plot SVG figure, in pixels.
 const LINE_SIZE: (u32, u32) = (1000, 650);
 /// Size of the two-panel SVG figure, in pixels.
 const TWO_PANEL_SIZE: (u32, u32) = (1000, 800);
@@ -227,6 +227,10 @@ impl Bounds {
             x: (x.start, x.end),
             y: (y.start, y.end),
         }
+    }
+
+    fn contains(&self, p: (f64, f64)) -> bool {
+        p.0 >= self.x.0 && p.0 <= self.x.1 && p.1 >= self.y.0 && p.1 <= self.y.1
     }
 }
 
@@ -456,9 +460,8 @@ fn clip_segment(p0: (f64, f64), p1: (f64, f64), b: &Bounds) -> Option<(f64, f64)
 /// Clips a polyline to `b`, returning the visible pieces. A single point is
 /// kept if it lies inside.
 fn clip_polyline(line: &[(f64, f64)], b: &Bounds) -> Vec<Vec<(f64, f64)>> {
-    let inside = |p: (f64, f64)| p.0 >= b.x.0 && p.0 <= b.x.1 && p.1 >= b.y.0 && p.1 <= b.y.1;
     if line.len() == 1 {
-        return if inside(line[0]) {
+        return if b.contains(line[0]) {
             vec![line.to_vec()]
         } else {
             Vec::new()
@@ -1247,7 +1250,7 @@ fn draw_shapes<DB: DrawingBackend>(
             .iter()
             .flatten()
             .copied()
-            .filter(|p| clip_polyline(&[*p], &bounds).len() == 1)
+            .filter(|p| bounds.contains(*p))
             .collect();
         any_label |= draw_runs(&mut chart, &series, pieces, &bounds)?;
         chart
@@ -1273,12 +1276,30 @@ mod tests {
     use super::*;
     use std::path::PathBuf;
 
-    /// Fresh, unique output directory for one test.
-    fn out_dir(name: &str) -> PathBuf {
+    /// Fresh, unique output directory for one test; removed again when the test
+    /// finishes unless `FOXTAIL_KEEP_PLOTS` is set (to inspect the figures).
+    struct OutDir(PathBuf);
+
+    impl std::ops::Deref for OutDir {
+        type Target = Path;
+        fn deref(&self) -> &Path {
+            &self.0
+        }
+    }
+
+    impl Drop for OutDir {
+        fn drop(&mut self) {
+            if std::env::var_os("FOXTAIL_KEEP_PLOTS").is_none() {
+                let _ = std::fs::remove_dir_all(&self.0);
+            }
+        }
+    }
+
+    fn out_dir(name: &str) -> OutDir {
         let dir = std::env::temp_dir().join(format!("foxtail-plot-{}-{name}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).expect("create test output dir");
-        dir
+        OutDir(dir)
     }
 
     fn assert_nonempty(path: &Path) {

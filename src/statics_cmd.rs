@@ -55,7 +55,7 @@ fn height_spec(h: &HeightArgs) -> anyhow::Result<HeightSpec> {
         return Ok(HeightSpec::FixedMm(hm));
     }
     let fy = h.fy_n.unwrap_or(-0.001);
-    if !(fy < 0.0) || !fy.is_finite() {
+    if fy >= 0.0 || !fy.is_finite() {
         return Err(UsageError(format!(
             "--fy-n {fy}: the vertical force must be negative (pressing down), e.g. --fy-n -0.001"
         ))
@@ -199,6 +199,44 @@ pub fn equilibrium(
         let title = format!("Equilibrium shapes at body height {:.4} mm", h * 1e3);
         write_figure(&dir.join("shapes.svg"), |p| {
             plot::shapes_svg(p, &title, &shapes, setup.ground_height_m * 1e3)
+        })?;
+        // Tip forces along the quasi-static paths (paper figure 12b, quasi-statically).
+        let mut series = Vec::new();
+        for (p, color) in [(&fr.forward, BLUE), (&fr.backward, ORANGE)] {
+            let dir_name = format!("{:?}", p.direction).to_lowercase();
+            series.push(Series {
+                label: format!("{dir_name}: normal force"),
+                points: p
+                    .trace
+                    .iter()
+                    .map(|t| (t.travel_m * 1e3, t.normal_force_n))
+                    .collect(),
+                color,
+                dashed: false,
+            });
+            series.push(Series {
+                label: format!("{dir_name}: friction force"),
+                points: p
+                    .trace
+                    .iter()
+                    .map(|t| (t.travel_m * 1e3, t.friction_force_n))
+                    .collect(),
+                color,
+                dashed: true,
+            });
+        }
+        let title = format!(
+            "Tip forces as the body slides from the neutral state (height {:.4} mm)",
+            h * 1e3
+        );
+        write_figure(&dir.join("paths.svg"), |p| {
+            plot::line_svg(
+                p,
+                &title,
+                "body travel (mm)",
+                "force on the tip (N)",
+                &series,
+            )
         })?;
     }
     if json_out {

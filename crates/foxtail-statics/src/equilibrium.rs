@@ -258,10 +258,7 @@ pub fn start_shapes(setup: &BristleSetup, body_height_m: f64) -> Vec<Vec<f64>> {
         for amp in [0.9f64, 1.4] {
             shapes.push(
                 (0..n)
-                    .map(|i| {
-                        alpha
-                            + amp * (std::f64::consts::TAU * i as f64 / last).sin().max(-1.0) * -1.0
-                    })
+                    .map(|i| alpha - amp * (std::f64::consts::TAU * i as f64 / last).sin())
                     .collect(),
             );
         }

@@ -6,6 +6,7 @@ use foxtail_model::BristleSetup;
 use serde::Serialize;
 
 use crate::equilibrium::{branch_search, solve_equilibrium, Branch, Equilibrium, Ground, LoadCase};
+use crate::minimize::{minimize, Energy, EnergyKind};
 use crate::newton::{newton_solve, NewtonWorkspace};
 use crate::path::{slide_from_neutral, Direction, PathStatus, SlidePath};
 use crate::system::{EquilibriumSystem, NormalMode, TangentialMode};
@@ -36,7 +37,7 @@ impl ForceRatioReport {
 }
 
 fn check_height(setup: &BristleSetup, body_height_m: f64) -> Result<(), StaticsError> {
-    if !(body_height_m > setup.ground_height_m) {
+    if body_height_m.is_nan() || body_height_m <= setup.ground_height_m {
         return Err(StaticsError::HeightBelowGround {
             height_mm: body_height_m * 1e3,
             ground_mm: setup.ground_height_m * 1e3,
@@ -51,8 +52,14 @@ fn check_height(setup: &BristleSetup, body_height_m: f64) -> Result<(), StaticsE
     Ok(())
 }
 
-/// The neutral equilibrium on the unbuckled branch at `body_height_m`, by Newton
-/// from `start` (default: the straight rest shape).
+/// The neutral equilibrium on the unbuckled branch at `body_height_m`: Newton from
+/// `start` (a continuation predictor, e.g. the previous sweep point) or else from
+/// the straight shape that just touches the ground; accepted only if the total
+/// potential's Hessian says it is stable. Otherwise the conservative neutral energy
+/// (springs, gravity, contact spring) is minimised from the touching shape and
+/// Newton polishes the minimum. Starting from the rest shape instead can land, at
+/// low heights, on the unstable straight-down state that the compliant ground
+/// carries with a penetration of millimetres.
 pub fn neutral_equilibrium(
     setup: &BristleSetup,
     ground: Ground,
@@ -63,33 +70,49 @@ pub fn neutral_equilibrium(
 ) -> Result<Equilibrium, StaticsError> {
     check_height(setup, body_height_m)?;
     let n = setup.linkage.n_links;
-    let rest = vec![setup.geometry.theta_ref_rad; n];
-    let first = start.filter(|s| s.len() == n).unwrap_or(&rest);
-    match solve_equilibrium(
+    let reach =
+        ((body_height_m - setup.ground_height_m) / setup.geometry.length_m).clamp(-1.0, 1.0);
+    let touching = vec![reach.acos().max(setup.geometry.theta_ref_rad); n];
+    let mut last_err = None;
+    for s in [start.filter(|s| s.len() == n), Some(&touching[..])]
+        .into_iter()
+        .flatten()
+    {
+        match solve_equilibrium(
+            setup,
+            ground,
+            body_height_m,
+            LoadCase::Neutral,
+            s,
+            &settings.newton,
+            ws,
+        ) {
+            Ok(e) if e.stability.stable => return Ok(e),
+            Ok(_) => {}
+            Err(e) => last_err = Some(e),
+        }
+    }
+    let energy = Energy {
+        setup,
+        kind: EnergyKind::Stick {
+            body_height_m,
+            tip_dx_m: 0.0,
+            stick_n_per_m: 0.0,
+            rigid: false,
+        },
+    };
+    let mut theta = touching.clone();
+    minimize(&energy, &mut theta, 1e-9, 500);
+    solve_equilibrium(
         setup,
         ground,
         body_height_m,
         LoadCase::Neutral,
-        first,
+        &theta,
         &settings.newton,
         ws,
-    ) {
-        Ok(e) => Ok(e),
-        Err(err) => {
-            // fall back: energy minimisation from the rest shape, then Newton
-            let alt = vec![setup.geometry.theta_ref_rad.max(0.3); n];
-            solve_equilibrium(
-                setup,
-                ground,
-                body_height_m,
-                LoadCase::Neutral,
-                &alt,
-                &settings.newton,
-                ws,
-            )
-            .map_err(|_| err)
-        }
-    }
+    )
+    .map_err(|e| last_err.unwrap_or(e))
 }
 
 /// The force ratio at a height: neutral state, then both quasi-static paths.
@@ -191,7 +214,7 @@ pub fn reference_height_m(
     settings: &StaticsSettings,
     ws: &mut NewtonWorkspace,
 ) -> Result<f64, StaticsError> {
-    if !(normal_force_n > 0.0) {
+    if normal_force_n.is_nan() || normal_force_n <= 0.0 {
         return Err(StaticsError::NonPressingForce {
             fy_n: -normal_force_n,
         });

@@ -252,7 +252,12 @@ pub fn minimize(
                 trial[i] = theta[i] + alpha * p[i];
             }
             let et = energy.eval(&trial, &mut gt, &mut ht);
-            if et.is_finite() && et <= e + 1e-4 * alpha * slope.min(0.0) {
+            // Armijo, or (at round-off level, where energies no longer separate) a
+            // falling gradient.
+            let armijo = et <= e + 1e-4 * alpha * slope.min(0.0);
+            let roundoff =
+                (et - e).abs() <= 1e-13 * e.abs().max(f64::MIN_POSITIVE) && gnorm(&gt) < gn;
+            if et.is_finite() && (armijo || roundoff) {
                 accepted = et < e || gnorm(&gt) < gn;
                 if accepted {
                     theta.copy_from_slice(&trial);

@@ -62,6 +62,9 @@ pub enum PathStatus {
     LiftOff,
     /// The body travelled the maximum distance without the tip slipping.
     NoSlip,
+    /// While stuck, the reaction reached mu_k N against the direction of travel: the
+    /// tip would slip the other way, which this quasi-static path does not follow.
+    ReverseSlip,
     /// Continuation failed.
     Failed,
 }
@@ -231,6 +234,12 @@ pub fn slide_from_neutral(
         {
             out.status = PathStatus::Slid;
             out.travel_to_slip_m = travel.max(0.0);
+            out.trace.push(PathPoint {
+                travel_m: out.travel_to_slip_m,
+                normal_force_n: rep.tip.normal_force_n,
+                friction_force_n: rep.tip.friction_force_n,
+                branch: Branch::classify(&zs[..n], rep.tip.tip_dx_m, rep.tip.normal_force_n),
+            });
             out.equilibrium = Some(build_equilibrium(
                 &slide_sys,
                 ground,
@@ -349,6 +358,23 @@ pub fn slide_from_neutral(
             out.steps += 1;
             push_trace(&mut out, s, &rep_cur, &z);
             continue;
+        }
+        if sgn * rep.tip.friction_force_n > mu * rep.tip.normal_force_n
+            && rep.tip.normal_force_n > 0.0
+        {
+            if ds > ds_min {
+                ds = (ds * 0.25).max(ds_min * 0.999);
+                continue;
+            }
+            out.status = PathStatus::ReverseSlip;
+            out.equilibrium = Some(build_equilibrium(
+                &sys,
+                ground,
+                direction.case(),
+                &trial,
+                &rep,
+            ));
+            return out;
         }
         let lifted = rep.tip.normal_force_n <= 0.0;
         let e1 = excess(&rep);

@@ -1,0 +1,246 @@
+//! End-to-end: the `foxtail` binary on the bundled Table 1 config reproduces the
+//! paper's section 3.1 landmarks in its JSON, writes every promised file, and
+//! answers bad input with one message naming the field and exit code 2.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn foxtail(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_foxtail"))
+        .args(args)
+        .output()
+        .expect("run foxtail")
+}
+
+fn tempdir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("foxtail-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn json(out: &Output) -> serde_json::Value {
+    assert!(
+        out.status.success(),
+        "stderr: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("stdout is one JSON object")
+}
+
+#[test]
+fn equilibrium_at_the_reference_force() {
+    let v = json(&foxtail(&["equilibrium", "--fy-n", "-0.001", "--json"]));
+    let h = v["height_mm"].as_f64().unwrap();
+    assert!((h - 14.48).abs() < 0.01, "{h}");
+    assert_eq!(v["n_links"], 10);
+    assert!((v["neutral"]["normal_force_n"].as_f64().unwrap() - 0.001).abs() < 1e-9);
+    assert_eq!(v["backward"]["branch"], "buckled");
+    assert_eq!(v["forward"]["branch"], "unbuckled");
+    let fr = v["force_ratio"].as_f64().unwrap();
+    let nb = v["backward"]["normal_force_n"].as_f64().unwrap();
+    let nf = v["forward"]["normal_force_n"].as_f64().unwrap();
+    assert!((fr - nb / nf).abs() < 1e-9 * fr && fr > 10.0);
+    let branches = v["branches"].as_array().unwrap();
+    assert!(branches.len() >= 3);
+    for b in branches {
+        for key in [
+            "case",
+            "branch",
+            "normal_force_n",
+            "energy_j",
+            "stable",
+            "angles_rad",
+        ] {
+            assert!(b.get(key).is_some(), "branch entry lacks {key}: {b}");
+        }
+    }
+}
+
+#[test]
+fn equilibrium_at_a_fixed_height_with_overrides_and_files() {
+    let dir = tempdir("eq");
+    let out = foxtail(&[
+        "equilibrium",
+        "--height-mm",
+        "13.9",
+        "--set",
+        "bristle.n_links=5",
+        "--json",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    let v = json(&out);
+    assert_eq!(v["n_links"], 5);
+    assert_eq!(v["backward"]["branch"], "unbuckled");
+    assert!(dir.join("equilibrium.json").is_file() && dir.join("shapes.svg").is_file());
+}
+
+#[test]
+fn fr_sweep_over_height_locates_the_critical_height() {
+    let dir = tempdir("sweep");
+    let out = foxtail(&[
+        "fr-sweep",
+        "--param",
+        "height_mm",
+        "--from",
+        "13.6",
+        "--to",
+        "14.4",
+        "--steps",
+        "5",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for f in ["sweep.json", "sweep.csv", "sweep.svg"] {
+        assert!(
+            std::fs::metadata(dir.join(f))
+                .map(|m| m.len() > 100)
+                .unwrap_or(false),
+            "{f}"
+        );
+    }
+    let v: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("sweep.json")).unwrap()).unwrap();
+    assert_eq!(v["param"], "height_mm");
+    assert_eq!(v["points"].as_array().unwrap().len(), 5);
+    let p0 = &v["points"][0];
+    for key in [
+        "value",
+        "height_mm",
+        "normal_force_forward_n",
+        "normal_force_backward_n",
+        "force_ratio",
+        "backward_branch",
+        "converged",
+    ] {
+        assert!(p0.get(key).is_some(), "point lacks {key}");
+    }
+    let crit = v["critical"].as_array().unwrap();
+    assert_eq!(crit.len(), 1);
+    let c = crit[0]["value"].as_f64().unwrap();
+    assert!(c > 13.9 && c < 13.99, "{c}");
+    assert_eq!(crit[0]["from_branch"], "unbuckled");
+    assert_eq!(crit[0]["to_branch"], "buckled");
+}
+
+#[test]
+fn fr_sweep_json_to_stdout() {
+    let v = json(&foxtail(&[
+        "fr-sweep", "--param", "mu_k", "--from", "0.2", "--to", "0.4", "--steps", "3", "--json",
+    ]));
+    assert_eq!(v["points"].as_array().unwrap().len(), 3);
+}
+
+#[test]
+fn fr_map_writes_all_outputs() {
+    let dir = tempdir("map");
+    let out = foxtail(&[
+        "fr-map",
+        "--x",
+        "theta_ref_deg:10:30:4",
+        "--y",
+        "mu_k:0.2:0.5:3",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for f in ["map.json", "map.csv", "map.png", "map.svg"] {
+        assert!(
+            std::fs::metadata(dir.join(f))
+                .map(|m| m.len() > 100)
+                .unwrap_or(false),
+            "{f}"
+        );
+    }
+    let v: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("map.json")).unwrap()).unwrap();
+    assert_eq!(v["force_ratio"].as_array().unwrap().len(), 12);
+    let png = std::fs::read(dir.join("map.png")).unwrap();
+    assert_eq!(&png[..4], b"\x89PNG");
+}
+
+fn assert_usage_error(args: &[&str], needle: &str) {
+    let out = foxtail(args);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+    assert!(
+        err.contains(needle),
+        "{args:?}: message `{err}` does not name `{needle}`"
+    );
+    assert_eq!(err.trim().lines().count(), 1, "one message: {err}");
+    assert!(!err.contains("panicked"));
+}
+
+#[test]
+fn bad_input_names_the_field_and_exits_2() {
+    let dir = tempdir("bad");
+    std::fs::create_dir_all(&dir).unwrap();
+    let cfg = dir.join("bad.json");
+    let text = include_str!("../configs/table1.json").replace("\"mu_k\"", "\"mu_kk\"");
+    std::fs::write(&cfg, text).unwrap();
+    assert_usage_error(&["equilibrium", "--config", cfg.to_str().unwrap()], "mu_kk");
+    assert_usage_error(
+        &["equilibrium", "--set", "length_mm=-3"],
+        "bristle.length_mm",
+    );
+    assert_usage_error(&["equilibrium", "--set", "n_links=0"], "bristle.n_links");
+    assert_usage_error(&["equilibrium", "--set", "mu_k=-0.1"], "contact.mu_k");
+    assert_usage_error(&["equilibrium", "--height-mm", "15.5"], "reach");
+    assert_usage_error(&["equilibrium", "--fy-n", "0.001"], "fy-n");
+    assert_usage_error(&["equilibrium", "--set", "nonsense=1"], "nonsense");
+    assert_usage_error(
+        &[
+            "fr-sweep", "--param", "mu_k", "--from", "0.1", "--to", "0.5", "--steps", "0",
+        ],
+        "steps",
+    );
+    assert_usage_error(
+        &[
+            "fr-sweep", "--param", "wobble", "--from", "0.1", "--to", "0.5", "--steps", "3",
+        ],
+        "wobble",
+    );
+    assert_usage_error(
+        &[
+            "fr-sweep",
+            "--param",
+            "length_mm",
+            "--from",
+            "-1",
+            "--to",
+            "5",
+            "--steps",
+            "3",
+        ],
+        "length_mm",
+    );
+    assert_usage_error(
+        &[
+            "fr-map",
+            "--x",
+            "mu_k:0.1:0.5:0",
+            "--y",
+            "theta_ref_deg:5:30:3",
+        ],
+        "steps",
+    );
+    assert_usage_error(
+        &[
+            "fr-map",
+            "--x",
+            "mu_k:0.1:0.5",
+            "--y",
+            "theta_ref_deg:5:30:3",
+        ],
+        "NAME:FROM:TO:STEPS",
+    );
+}
