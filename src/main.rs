@@ -4,6 +4,7 @@
 //! `foxtail-statics`.
 
 mod config;
+mod dynamics_cmd;
 mod output;
 mod plot;
 mod statics_cmd;
@@ -103,6 +104,18 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Run a scenario (configs/scenarios/*.json): time series, summary and figures.
+    Simulate {
+        /// Scenario file.
+        file: PathBuf,
+        /// Output directory.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+        /// Override a scenario field by its dotted path, e.g.
+        /// --set root.y.prescribed_mm.constant=14.1 or --set simulation.rtol=1e-6 (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+    },
     /// 2-D force-ratio heatmap over two parameters, computed in parallel.
     FrMap {
         #[command(flatten)]
@@ -158,6 +171,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             serial,
             json,
         } => statics_cmd::fr_map(&common, &height, &x, &y, &out, serial, json),
+        Command::Simulate { file, out, sets } => dynamics_cmd::simulate_cmd(&file, &out, &sets),
     }
 }
 

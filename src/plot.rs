@@ -126,7 +126,7 @@ pub fn two_panel_svg(
 /// a colour bar with tick labels in the original units (e.g. 1, 10, 100), labelled axes,
 /// and cells whose value is None drawn in light grey (and listed in the caption as
 /// "N unconverged points" when N > 0). `values[j * xs.len() + i]` is the value at
-/// (xs[i], ys[j]); xs and ys are cell centres, increasing. Optional overlay polylines
+/// `(xs[i], ys[j])`; xs and ys are cell centres, increasing. Optional overlay polylines
 /// (e.g. an analytic boundary) are drawn in white/red with a legend label.
 /// Written both as PNG (bitmap backend, e.g. 900x700) and SVG.
 ///
@@ -510,7 +510,7 @@ fn font(size: f64) -> TextStyle<'static> {
     (FONT, size).into_font().color(&BLACK)
 }
 
-/// Fills `root` with white and draws "<title> (no data)" with a centred note.
+/// Fills `root` with white and draws `"<title> (no data)"` with a centred note.
 fn draw_no_data<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, title: &str) -> Result<()> {
     root.fill(&WHITE).map_err(draw_err)?;
     let caption = if title.is_empty() {

@@ -187,7 +187,7 @@ pub struct MapReport {
     pub xs: Vec<f64>,
     /// y values.
     pub ys: Vec<f64>,
-    /// Points, row-major: index j * xs.len() + i is (xs[i], ys[j]).
+    /// Points, row-major: index j * xs.len() + i is `(xs[i], ys[j])`.
     pub points: Vec<SweepPoint>,
 }
 

@@ -1,7 +1,7 @@
 //! The static equilibrium equations of one lower bristle with its body held fixed
 //! (paper section 3.1, eq. 7 and 8 for one link; MODEL.md "Static equilibrium").
 //!
-//! Unknowns z = (theta_1..theta_n, [F_x], [N]). The moment balance of every link is
+//! Unknowns z = (theta_1..theta_n, F_x?, N?) (F_x when the tip is pinned, N on a rigid ground). The moment balance of every link is
 //!   R_i = dU/dtheta_i + l (F_x cos theta_i - N sin theta_i) = 0,
 //! i.e. dU/dtheta = J_E^T (F_x, N) with the tip Jacobian J_E. How N and F_x are
 //! determined is chosen per problem:

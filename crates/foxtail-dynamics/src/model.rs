@@ -1,0 +1,865 @@
+//! The planar multibody model and its equations of motion (paper section 2.3, eq. 5
+//! and 6): M(q) q_ddot = f(q, q_dot, t), derived with the Euler-Lagrange method in
+//! its Jacobian form (Kane's equations): every rigid element e (body segment or
+//! bristle link) has a centre r_e(q) and angle psi_e(q) with velocities J_e q_dot, so
+//!   M = sum_e m_e J_r^T J_r + I_e J_psi^T J_psi,
+//!   f = sum_e J_r^T (F_e - m_e a_e) + Q_springs + Q_dampers + Q_contact + Q_external,
+//! with a_e = J_dot q_dot the velocity-product acceleration. This is eq. 5 term by
+//! term: d/dt dT/dq_dot - dT/dq = M q_ddot + sum m J^T a.
+//!
+//! Coordinates: the root segment's x, y and rotation, one coordinate per joint
+//! (revolute angle or prismatic length), then every bristle's absolute link angles.
+//! Prescribed coordinates are known functions of time and are eliminated:
+//! M_FF q_ddot_F = f_F - M_FP q_ddot_P.
+//!
+//! Structure: a bristle's links couple only to their own segment, so M is
+//! block-arrowhead: a small body block, one dense n x n block per bristle, and the
+//! body-bristle coupling. The solve eliminates the bristle blocks (Cholesky each)
+//! and solves the Schur complement on the free body coordinates; no dense inverse of
+//! the whole M is formed.
+
+use foxtail_model::{ContactLaw, LinkageSpring};
+
+use crate::profile::{Profile, ProfileValue};
+
+/// Which wall a bristle points at.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Side {
+    /// Points down at the lower wall (y = y_G).
+    Lower,
+    /// Points up at the upper wall (y = H).
+    Upper,
+}
+
+impl Side {
+    /// +1 lower, -1 upper: the sign of y in the link direction is -sign.
+    pub fn sign(self) -> f64 {
+        match self {
+            Side::Lower => 1.0,
+            Side::Upper => -1.0,
+        }
+    }
+}
+
+/// How a coordinate moves.
+#[derive(Debug, Clone, PartialEq)]
+pub enum CoordMode {
+    /// An unknown of the equations of motion.
+    Free,
+    /// Free, with a prescribed generalised force (N or N m) added.
+    Forced(Profile, f64),
+    /// Prescribed as `scale * profile(t)` (SI after scaling).
+    Prescribed(Profile, f64),
+}
+
+impl CoordMode {
+    /// Whether this coordinate is integrated.
+    pub fn is_free(&self) -> bool {
+        !matches!(self, CoordMode::Prescribed(..))
+    }
+}
+
+/// Joint kind.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JointKind {
+    /// Relative rotation (rad) about the anchor point.
+    Revolute,
+    /// Relative translation (m) along the parent's x axis.
+    Prismatic,
+}
+
+/// A rigid segment.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Segment {
+    /// Name.
+    pub name: String,
+    /// Mass, kg.
+    pub mass_kg: f64,
+    /// Moment of inertia about the centre, kg m^2.
+    pub inertia_kg_m2: f64,
+    /// Width (x extent), m, for drawing.
+    pub width_m: f64,
+    /// Height (y extent), m, for drawing.
+    pub height_m: f64,
+}
+
+/// A joint between a parent and a child segment.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Joint {
+    /// Parent segment index (< child).
+    pub parent: usize,
+    /// Child segment index.
+    pub child: usize,
+    /// Kind.
+    pub kind: JointKind,
+    /// Anchor on the parent, parent frame, m.
+    pub parent_anchor_m: [f64; 2],
+    /// Anchor on the child, child frame, m.
+    pub child_anchor_m: [f64; 2],
+    /// Spring on the joint coordinate: (stiffness, damping, rest) in SI.
+    pub spring: Option<(f64, f64, f64)>,
+}
+
+/// A bristle on a segment.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Bristle {
+    /// Name (for outputs).
+    pub name: String,
+    /// Segment index.
+    pub segment: usize,
+    /// Attachment point, segment frame, m.
+    pub anchor_m: [f64; 2],
+    /// Which wall.
+    pub side: Side,
+    /// The linkage-spring chain (stiffnesses, masses, theta_ref).
+    pub chain: LinkageSpring,
+    /// Rotational damping of each spring, N m s/rad.
+    pub damping_n_m_s: Vec<f64>,
+    /// Wall contact law.
+    pub contact: ContactLaw,
+    /// Index of its first link angle in q.
+    pub offset: usize,
+}
+
+/// The compiled model.
+#[derive(Debug, Clone)]
+pub struct Model {
+    /// Segments; 0 is the root.
+    pub segments: Vec<Segment>,
+    /// Joints (child index = joint index + 1).
+    pub joints: Vec<Joint>,
+    /// Bristles.
+    pub bristles: Vec<Bristle>,
+    /// Mode of every coordinate q.
+    pub coords: Vec<CoordMode>,
+    /// Lower wall height y_G(t) = scale * profile, m.
+    pub lower_wall: (Profile, f64),
+    /// Upper wall height H(t), m.
+    pub upper_wall: Option<(Profile, f64)>,
+    /// Gravity, m/s^2 (acting along -y).
+    pub gravity_m_s2: f64,
+    /// Contact switched off (for conservation tests).
+    pub contact_enabled: bool,
+    /// Free coordinate index of each q (None if prescribed).
+    pub free_of: Vec<Option<usize>>,
+    /// q index of each free coordinate.
+    pub free_coords: Vec<usize>,
+}
+
+/// Per-bristle tip state at one instant.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TipForces {
+    /// Normal force, N.
+    pub normal_force_n: f64,
+    /// Friction force along x on the tip, N.
+    pub friction_force_n: f64,
+    /// Tip position, m.
+    pub tip_m: [f64; 2],
+    /// Tip velocity, m/s.
+    pub tip_velocity_m_s: [f64; 2],
+}
+
+/// Segment pose and its Jacobians over the body coordinates.
+#[derive(Debug, Clone, Default)]
+struct Pose {
+    r: [f64; 2],
+    psi: f64,
+    psi_dot: f64,
+    // Jacobians over body coordinates (nb entries each)
+    jx: Vec<f64>,
+    jy: Vec<f64>,
+    jpsi: Vec<f64>,
+    // velocity-product acceleration of the centre
+    conv: [f64; 2],
+    vel: [f64; 2],
+}
+
+/// Reusable buffers for [`Model::accelerations`].
+#[derive(Debug, Clone, Default)]
+pub struct Workspace {
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    qdd_p: Vec<f64>,
+    f: Vec<f64>,
+    poses: Vec<Pose>,
+    mbb: Vec<f64>,
+    // per bristle: M_kk (n x n), coupling M_bk (nb x n), rhs, G = D^-1 M_kb (n x nb)
+    mkk: Vec<Vec<f64>>,
+    mbk: Vec<Vec<f64>>,
+    g: Vec<Vec<f64>>,
+    h: Vec<Vec<f64>>,
+    trig: Vec<(f64, f64)>,
+    acc: Vec<[f64; 2]>,
+    schur: Vec<f64>,
+    rhs_b: Vec<f64>,
+    piv: Vec<usize>,
+    jp0: (Vec<f64>, Vec<f64>),
+    /// Tip forces of the last evaluation.
+    pub tips: Vec<TipForces>,
+}
+
+#[inline]
+fn rot(psi: f64, b: [f64; 2]) -> [f64; 2] {
+    let (s, c) = psi.sin_cos();
+    [c * b[0] - s * b[1], s * b[0] + c * b[1]]
+}
+
+fn cholesky_in_place(a: &mut [f64], n: usize) -> bool {
+    for j in 0..n {
+        let mut d = a[j * n + j];
+        for k in 0..j {
+            d -= a[j * n + k] * a[j * n + k];
+        }
+        if d <= 0.0 || !d.is_finite() {
+            return false;
+        }
+        let d = d.sqrt();
+        a[j * n + j] = d;
+        for i in (j + 1)..n {
+            let mut s = a[i * n + j];
+            for k in 0..j {
+                s -= a[i * n + k] * a[j * n + k];
+            }
+            a[i * n + j] = s / d;
+        }
+    }
+    true
+}
+
+fn cholesky_solve(l: &[f64], n: usize, b: &mut [f64]) {
+    for i in 0..n {
+        let mut s = b[i];
+        for k in 0..i {
+            s -= l[i * n + k] * b[k];
+        }
+        b[i] = s / l[i * n + i];
+    }
+    for i in (0..n).rev() {
+        let mut s = b[i];
+        for k in (i + 1)..n {
+            s -= l[k * n + i] * b[k];
+        }
+        b[i] = s / l[i * n + i];
+    }
+}
+
+/// Solve a small dense system in place (partial pivoting). Returns false if singular.
+fn lu_solve(a: &mut [f64], n: usize, b: &mut [f64], piv: &mut Vec<usize>) -> bool {
+    piv.clear();
+    piv.extend(0..n);
+    for k in 0..n {
+        let mut p = k;
+        for i in (k + 1)..n {
+            if a[i * n + k].abs() > a[p * n + k].abs() {
+                p = i;
+            }
+        }
+        if a[p * n + k] == 0.0 {
+            return false;
+        }
+        if p != k {
+            for j in 0..n {
+                a.swap(k * n + j, p * n + j);
+            }
+            b.swap(k, p);
+        }
+        for i in (k + 1)..n {
+            let f = a[i * n + k] / a[k * n + k];
+            for j in k..n {
+                a[i * n + j] -= f * a[k * n + j];
+            }
+            b[i] -= f * b[k];
+        }
+    }
+    for i in (0..n).rev() {
+        let mut s = b[i];
+        for j in (i + 1)..n {
+            s -= a[i * n + j] * b[j];
+        }
+        b[i] = s / a[i * n + i];
+    }
+    true
+}
+
+impl Model {
+    /// Number of body coordinates (root x, y, rotation and one per joint).
+    pub fn n_body(&self) -> usize {
+        3 + self.joints.len()
+    }
+
+    /// Number of coordinates.
+    pub fn n_coords(&self) -> usize {
+        self.coords.len()
+    }
+
+    /// Number of free coordinates (the ODE has twice as many states).
+    pub fn n_free(&self) -> usize {
+        self.free_coords.len()
+    }
+
+    /// Fill the index maps; call after building `coords`.
+    pub fn index(&mut self) {
+        self.free_of = vec![None; self.coords.len()];
+        self.free_coords.clear();
+        for (i, c) in self.coords.iter().enumerate() {
+            if c.is_free() {
+                self.free_of[i] = Some(self.free_coords.len());
+                self.free_coords.push(i);
+            }
+        }
+    }
+
+    /// Wall heights and rates at t: (lower, upper).
+    pub fn walls(&self, t: f64) -> (ProfileValue, Option<ProfileValue>) {
+        let lw = self.lower_wall.0.eval(t);
+        let lower = ProfileValue {
+            value: lw.value * self.lower_wall.1,
+            rate: lw.rate * self.lower_wall.1,
+            accel: lw.accel * self.lower_wall.1,
+        };
+        let upper = self.upper_wall.as_ref().map(|(p, s)| {
+            let v = p.eval(t);
+            ProfileValue {
+                value: v.value * s,
+                rate: v.rate * s,
+                accel: v.accel * s,
+            }
+        });
+        (lower, upper)
+    }
+
+    /// Full q, q_dot and prescribed q_ddot at time t from the free state y = (q_F, q_dot_F).
+    pub fn expand(
+        &self,
+        t: f64,
+        y: &[f64],
+        q: &mut Vec<f64>,
+        qd: &mut Vec<f64>,
+        qdd_p: &mut Vec<f64>,
+    ) {
+        let n = self.coords.len();
+        let nf = self.free_coords.len();
+        q.resize(n, 0.0);
+        qd.resize(n, 0.0);
+        qdd_p.resize(n, 0.0);
+        for (i, c) in self.coords.iter().enumerate() {
+            match (c, self.free_of[i]) {
+                (CoordMode::Prescribed(p, s), _) => {
+                    let v = p.eval(t);
+                    q[i] = v.value * s;
+                    qd[i] = v.rate * s;
+                    qdd_p[i] = v.accel * s;
+                }
+                (_, Some(k)) => {
+                    q[i] = y[k];
+                    qd[i] = y[nf + k];
+                    qdd_p[i] = 0.0;
+                }
+                _ => unreachable!("free coordinate without an index"),
+            }
+        }
+    }
+
+    fn segment_poses(&self, q: &[f64], qd: &[f64], poses: &mut Vec<Pose>) {
+        let nb = self.n_body();
+        poses.resize(self.segments.len(), Pose::default());
+        for p in poses.iter_mut() {
+            p.jx.resize(nb, 0.0);
+            p.jy.resize(nb, 0.0);
+            p.jpsi.resize(nb, 0.0);
+        }
+        {
+            let p = &mut poses[0];
+            p.r = [q[0], q[1]];
+            p.psi = q[2];
+            p.psi_dot = qd[2];
+            p.jx.fill(0.0);
+            p.jy.fill(0.0);
+            p.jpsi.fill(0.0);
+            p.jx[0] = 1.0;
+            p.jy[1] = 1.0;
+            p.jpsi[2] = 1.0;
+            p.conv = [0.0, 0.0];
+            p.vel = [qd[0], qd[1]];
+        }
+        for (j, joint) in self.joints.iter().enumerate() {
+            let qj = 3 + j;
+            let parent = poses[joint.parent].clone();
+            let c = &mut poses[joint.child];
+            // anchor point on the parent, possibly slid along its x axis
+            let mut b = joint.parent_anchor_m;
+            if joint.kind == JointKind::Prismatic {
+                b[0] += q[qj];
+            }
+            let rb = rot(parent.psi, b);
+            let perp_b = [-rb[1], rb[0]];
+            let (psi, psi_dot) = match joint.kind {
+                JointKind::Revolute => (parent.psi + q[qj], parent.psi_dot + qd[qj]),
+                JointKind::Prismatic => (parent.psi, parent.psi_dot),
+            };
+            let rc = rot(psi, joint.child_anchor_m);
+            let perp_c = [-rc[1], rc[0]];
+            c.psi = psi;
+            c.psi_dot = psi_dot;
+            c.r = [parent.r[0] + rb[0] - rc[0], parent.r[1] + rb[1] - rc[1]];
+            for k in 0..nb {
+                c.jpsi[k] = parent.jpsi[k];
+            }
+            if joint.kind == JointKind::Revolute {
+                c.jpsi[qj] += 1.0;
+            }
+            for k in 0..nb {
+                c.jx[k] = parent.jx[k] + perp_b[0] * parent.jpsi[k] - perp_c[0] * c.jpsi[k];
+                c.jy[k] = parent.jy[k] + perp_b[1] * parent.jpsi[k] - perp_c[1] * c.jpsi[k];
+            }
+            let w2p = parent.psi_dot * parent.psi_dot;
+            let w2c = psi_dot * psi_dot;
+            c.conv = [
+                parent.conv[0] - w2p * rb[0] + w2c * rc[0],
+                parent.conv[1] - w2p * rb[1] + w2c * rc[1],
+            ];
+            if joint.kind == JointKind::Prismatic {
+                // slide along the parent's x axis: velocity R e_x d_dot, Coriolis 2 w d_dot perp(R e_x)
+                let ex = rot(parent.psi, [1.0, 0.0]);
+                c.jx[qj] += ex[0];
+                c.jy[qj] += ex[1];
+                c.conv[0] += 2.0 * parent.psi_dot * qd[qj] * -ex[1];
+                c.conv[1] += 2.0 * parent.psi_dot * qd[qj] * ex[0];
+            }
+            let mut v = [0.0, 0.0];
+            for k in 0..nb {
+                v[0] += c.jx[k] * qd[k];
+                v[1] += c.jy[k] * qd[k];
+            }
+            c.vel = v;
+        }
+    }
+
+    /// Accelerations of the free coordinates at (t, y); also stores the tip forces in
+    /// `ws.tips`. Returns false if the mass matrix was singular.
+    pub fn accelerations(&self, t: f64, y: &[f64], acc: &mut [f64], ws: &mut Workspace) -> bool {
+        let mut q = std::mem::take(&mut ws.q);
+        let mut qd = std::mem::take(&mut ws.qd);
+        let mut qdd_p = std::mem::take(&mut ws.qdd_p);
+        self.expand(t, y, &mut q, &mut qd, &mut qdd_p);
+        let ok = self.accelerations_full(t, &q, &qd, &qdd_p, acc, ws);
+        ws.q = q;
+        ws.qd = qd;
+        ws.qdd_p = qdd_p;
+        ok
+    }
+
+    /// Generalised forces and mass-matrix blocks; then the block solve.
+    fn accelerations_full(
+        &self,
+        t: f64,
+        q: &[f64],
+        qd: &[f64],
+        qdd_p: &[f64],
+        acc: &mut [f64],
+        ws: &mut Workspace,
+    ) -> bool {
+        let nb = self.n_body();
+        let nc = self.coords.len();
+        let g = self.gravity_m_s2;
+        ws.f.clear();
+        ws.f.resize(nc, 0.0);
+        ws.mbb.clear();
+        ws.mbb.resize(nb * nb, 0.0);
+        let mut poses = std::mem::take(&mut ws.poses);
+        self.segment_poses(q, qd, &mut poses);
+        let (lower, upper) = self.walls(t);
+
+        // Segments: inertia, gravity, velocity-product terms.
+        for (s, seg) in self.segments.iter().enumerate() {
+            let p = &poses[s];
+            for a in 0..nb {
+                for b in 0..nb {
+                    ws.mbb[a * nb + b] += seg.mass_kg * (p.jx[a] * p.jx[b] + p.jy[a] * p.jy[b])
+                        + seg.inertia_kg_m2 * p.jpsi[a] * p.jpsi[b];
+                }
+                ws.f[a] += p.jx[a] * (-seg.mass_kg * p.conv[0])
+                    + p.jy[a] * (-seg.mass_kg * g - seg.mass_kg * p.conv[1]);
+            }
+        }
+        // Joint springs and external forces on body coordinates.
+        for (j, joint) in self.joints.iter().enumerate() {
+            if let Some((k, c, rest)) = joint.spring {
+                ws.f[3 + j] -= k * (q[3 + j] - rest) + c * qd[3 + j];
+            }
+        }
+        for (i, c) in self.coords.iter().enumerate() {
+            if let CoordMode::Forced(p, s) = c {
+                ws.f[i] += p.eval(t).value * s;
+            }
+        }
+
+        // Bristles.
+        let nbr = self.bristles.len();
+        ws.mkk.resize(nbr, Vec::new());
+        ws.mbk.resize(nbr, Vec::new());
+        ws.g.resize(nbr, Vec::new());
+        ws.h.resize(nbr, Vec::new());
+        ws.tips.resize(nbr, TipForces::default());
+        ws.jp0.0.resize(nb, 0.0);
+        ws.jp0.1.resize(nb, 0.0);
+        for (k, br) in self.bristles.iter().enumerate() {
+            let n = br.chain.n_links;
+            let l = br.chain.link_length_m;
+            let m = br.chain.link_mass_kg;
+            let side = br.side.sign();
+            let th = &q[br.offset..br.offset + n];
+            let thd = &qd[br.offset..br.offset + n];
+            let p = &poses[br.segment];
+            // attachment point kinematics
+            let rb = rot(p.psi, br.anchor_m);
+            let perp = [-rb[1], rb[0]];
+            let p0 = [p.r[0] + rb[0], p.r[1] + rb[1]];
+            let (jx, jy) = (&mut ws.jp0.0, &mut ws.jp0.1);
+            let mut v0 = [0.0, 0.0];
+            for a in 0..nb {
+                jx[a] = p.jx[a] + perp[0] * p.jpsi[a];
+                jy[a] = p.jy[a] + perp[1] * p.jpsi[a];
+                v0[0] += jx[a] * qd[a];
+                v0[1] += jy[a] * qd[a];
+            }
+            let w2 = p.psi_dot * p.psi_dot;
+            let a0 = [p.conv[0] - w2 * rb[0], p.conv[1] - w2 * rb[1]];
+            ws.trig.clear();
+            ws.trig.extend(th.iter().map(|t| t.sin_cos()));
+            // u_j = (-sin, -side cos), u_j' = (-cos, side sin)
+            let u = |j: usize, trig: &[(f64, f64)]| [-trig[j].0, -side * trig[j].1];
+            let up = |j: usize, trig: &[(f64, f64)]| [-trig[j].1, side * trig[j].0];
+
+            // mass blocks
+            let mkk = &mut ws.mkk[k];
+            mkk.clear();
+            mkk.resize(n * n, 0.0);
+            let ml2 = m * l * l;
+            for a in 0..n {
+                for b in 0..n {
+                    mkk[a * n + b] = if a == b {
+                        ml2 * ((n - a) as f64 - 2.0 / 3.0)
+                    } else {
+                        let (sa, ca) = ws.trig[a];
+                        let (sb, cb) = ws.trig[b];
+                        ml2 * ((n - a.max(b)) as f64 - 0.5) * (ca * cb + sa * sb)
+                    };
+                }
+            }
+            let mbk = &mut ws.mbk[k];
+            mbk.clear();
+            mbk.resize(nb * n, 0.0);
+            for j in 0..n {
+                let w = m * l * ((n - j) as f64 - 0.5);
+                let d = up(j, &ws.trig);
+                for a in 0..nb {
+                    mbk[a * n + j] = w * (jx[a] * d[0] + jy[a] * d[1]);
+                }
+            }
+            let nm = n as f64 * m;
+            for a in 0..nb {
+                for b in 0..nb {
+                    ws.mbb[a * nb + b] += nm * (jx[a] * jx[b] + jy[a] * jy[b]);
+                }
+            }
+
+            // velocity-product accelerations of link centres, and tip kinematics
+            ws.acc.clear();
+            let mut run = a0; // acceleration of the proximal joint of link i
+            let mut tip = p0;
+            let mut vtip = v0;
+            for i in 0..n {
+                let ui = u(i, &ws.trig);
+                let w2i = thd[i] * thd[i];
+                ws.acc.push([
+                    run[0] - 0.5 * l * ui[0] * w2i,
+                    run[1] - 0.5 * l * ui[1] * w2i,
+                ]);
+                run = [run[0] - l * ui[0] * w2i, run[1] - l * ui[1] * w2i];
+                tip = [tip[0] + l * ui[0], tip[1] + l * ui[1]];
+                let upi = up(i, &ws.trig);
+                vtip = [vtip[0] + l * upi[0] * thd[i], vtip[1] + l * upi[1] * thd[i]];
+            }
+
+            // contact at the tip (eq. 1 and 2)
+            let mut fe = [0.0, 0.0];
+            let mut tipf = TipForces {
+                tip_m: tip,
+                tip_velocity_m_s: vtip,
+                ..TipForces::default()
+            };
+            if self.contact_enabled {
+                let wall = match br.side {
+                    Side::Lower => Some(lower),
+                    Side::Upper => upper,
+                };
+                if let Some(wall) = wall {
+                    let (d, d_rate) = match br.side {
+                        Side::Lower => (wall.value - tip[1], wall.rate - vtip[1]),
+                        Side::Upper => (tip[1] - wall.value, vtip[1] - wall.rate),
+                    };
+                    let normal = br.contact.normal_force_n(d, d_rate);
+                    let friction = br.contact.friction_force_n(normal, vtip[0]);
+                    fe = [friction, side * normal];
+                    tipf.normal_force_n = normal;
+                    tipf.friction_force_n = friction;
+                }
+            }
+            ws.tips[k] = tipf;
+
+            // generalised forces on the links: gravity, velocity products, tip force
+            let mut suffix = [0.0, 0.0];
+            let f = &mut ws.f;
+            for j in (0..n).rev() {
+                let a_j = ws.acc[j];
+                let s_j = [suffix[0] + 0.5 * a_j[0], suffix[1] + 0.5 * a_j[1]];
+                let d = up(j, &ws.trig);
+                let gw = -m * g * l * d[1] * ((n - j) as f64 - 0.5);
+                f[br.offset + j] += -m * l * (d[0] * s_j[0] + d[1] * s_j[1])
+                    + gw
+                    + l * (d[0] * fe[0] + d[1] * fe[1]);
+                suffix = [suffix[0] + a_j[0], suffix[1] + a_j[1]];
+            }
+            // the same on the body coordinates through the attachment point
+            let sum_acc = suffix;
+            for a in 0..nb {
+                f[a] +=
+                    jx[a] * (-m * sum_acc[0] + fe[0]) + jy[a] * (-m * sum_acc[1] - nm * g + fe[1]);
+            }
+            // springs and dampers (relative rotations)
+            let psi_s = p.psi;
+            let psi_dot = p.psi_dot;
+            for i in 0..n {
+                let (rel, rel_rate) = if i == 0 {
+                    (
+                        th[0] + side * psi_s - br.chain.theta_ref_rad,
+                        thd[0] + side * psi_dot,
+                    )
+                } else {
+                    (th[i] - th[i - 1], thd[i] - thd[i - 1])
+                };
+                let torque = br.chain.spring_stiffness(i) * rel + br.damping_n_m_s[i] * rel_rate;
+                f[br.offset + i] -= torque;
+                if i == 0 {
+                    for a in 0..nb {
+                        f[a] -= torque * side * p.jpsi[a];
+                    }
+                } else {
+                    f[br.offset + i - 1] += torque;
+                }
+            }
+        }
+        ws.poses = poses;
+        self.solve(qdd_p, acc, ws)
+    }
+
+    /// Block elimination: bristle blocks by Cholesky, Schur complement on free body coordinates.
+    fn solve(&self, qdd_p: &[f64], acc: &mut [f64], ws: &mut Workspace) -> bool {
+        let nb = self.n_body();
+        let bfree: Vec<usize> = (0..nb).filter(|&a| self.free_of[a].is_some()).collect();
+        let nbf = bfree.len();
+        // prescribed body accelerations move to the right-hand side
+        let mut rhs_b: Vec<f64> = std::mem::take(&mut ws.rhs_b);
+        rhs_b.clear();
+        for &a in &bfree {
+            let mut r = ws.f[a];
+            for b in 0..nb {
+                if self.free_of[b].is_none() {
+                    r -= ws.mbb[a * nb + b] * qdd_p[b];
+                }
+            }
+            rhs_b.push(r);
+        }
+        let mut schur = std::mem::take(&mut ws.schur);
+        schur.clear();
+        for &a in &bfree {
+            for &b in &bfree {
+                schur.push(ws.mbb[a * nb + b]);
+            }
+        }
+        for (k, br) in self.bristles.iter().enumerate() {
+            let n = br.chain.n_links;
+            let mkk = &mut ws.mkk[k];
+            if !cholesky_in_place(mkk, n) {
+                return false;
+            }
+            let mbk = &ws.mbk[k];
+            // h = D^-1 (f_k - M_kb,P qdd_P)
+            let h = &mut ws.h[k];
+            h.clear();
+            for j in 0..n {
+                let mut r = ws.f[br.offset + j];
+                for b in 0..nb {
+                    if self.free_of[b].is_none() {
+                        r -= mbk[b * n + j] * qdd_p[b];
+                    }
+                }
+                h.push(r);
+            }
+            cholesky_solve(mkk, n, h);
+            // G = D^-1 M_k,bF (n x nbf), column by column
+            let gk = &mut ws.g[k];
+            gk.clear();
+            gk.resize(n * nbf, 0.0);
+            let mut col = vec![0.0; n];
+            for (c, &b) in bfree.iter().enumerate() {
+                for j in 0..n {
+                    col[j] = mbk[b * n + j];
+                }
+                cholesky_solve(mkk, n, &mut col);
+                for j in 0..n {
+                    gk[j * nbf + c] = col[j];
+                }
+            }
+            for (r, &a) in bfree.iter().enumerate() {
+                let mut s = 0.0;
+                for j in 0..n {
+                    s += mbk[a * n + j] * h[j];
+                }
+                rhs_b[r] -= s;
+                for c in 0..nbf {
+                    let mut s = 0.0;
+                    for j in 0..n {
+                        s += mbk[a * n + j] * gk[j * nbf + c];
+                    }
+                    schur[r * nbf + c] -= s;
+                }
+            }
+        }
+        let mut a_b = rhs_b.clone();
+        if nbf > 0 && !lu_solve(&mut schur, nbf, &mut a_b, &mut ws.piv) {
+            return false;
+        }
+        for (r, &a) in bfree.iter().enumerate() {
+            acc[self.free_of[a].unwrap()] = a_b[r];
+        }
+        for (k, br) in self.bristles.iter().enumerate() {
+            let n = br.chain.n_links;
+            for j in 0..n {
+                let mut v = ws.h[k][j];
+                for c in 0..nbf {
+                    v -= ws.g[k][j * nbf + c] * a_b[c];
+                }
+                acc[self.free_of[br.offset + j].unwrap()] = v;
+            }
+        }
+        ws.rhs_b = rhs_b;
+        ws.schur = schur;
+        true
+    }
+
+    /// Kinetic energy 1/2 q_dot^T M q_dot and potential energy (gravity, springs,
+    /// contact springs) at (t, y), J. For conservation checks.
+    pub fn energies(&self, t: f64, y: &[f64], ws: &mut Workspace) -> (f64, f64) {
+        let mut q = Vec::new();
+        let mut qd = Vec::new();
+        let mut qdd = Vec::new();
+        self.expand(t, y, &mut q, &mut qd, &mut qdd);
+        let mut poses = Vec::new();
+        self.segment_poses(&q, &qd, &mut poses);
+        let g = self.gravity_m_s2;
+        let (lower, upper) = self.walls(t);
+        let mut kin = 0.0;
+        let mut pot = 0.0;
+        for (s, seg) in self.segments.iter().enumerate() {
+            let p = &poses[s];
+            kin += 0.5 * seg.mass_kg * (p.vel[0].powi(2) + p.vel[1].powi(2))
+                + 0.5 * seg.inertia_kg_m2 * p.psi_dot.powi(2);
+            pot += seg.mass_kg * g * p.r[1];
+        }
+        for (j, joint) in self.joints.iter().enumerate() {
+            if let Some((k, _, rest)) = joint.spring {
+                pot += 0.5 * k * (q[3 + j] - rest).powi(2);
+            }
+        }
+        for br in &self.bristles {
+            let n = br.chain.n_links;
+            let l = br.chain.link_length_m;
+            let m = br.chain.link_mass_kg;
+            let side = br.side.sign();
+            let p = &poses[br.segment];
+            let rb = rot(p.psi, br.anchor_m);
+            let mut pos = [p.r[0] + rb[0], p.r[1] + rb[1]];
+            let mut vel = [p.vel[0] - p.psi_dot * rb[1], p.vel[1] + p.psi_dot * rb[0]];
+            for i in 0..n {
+                let (s, c) = q[br.offset + i].sin_cos();
+                let u = [-s, -side * c];
+                let up = [-c, side * s];
+                let w = qd[br.offset + i];
+                let centre = [pos[0] + 0.5 * l * u[0], pos[1] + 0.5 * l * u[1]];
+                let vc = [vel[0] + 0.5 * l * up[0] * w, vel[1] + 0.5 * l * up[1] * w];
+                kin += 0.5 * m * (vc[0].powi(2) + vc[1].powi(2))
+                    + 0.5 * br.chain.link_inertia_kg_m2 * w * w;
+                pot += m * g * centre[1];
+                pos = [pos[0] + l * u[0], pos[1] + l * u[1]];
+                vel = [vel[0] + l * up[0] * w, vel[1] + l * up[1] * w];
+                let rel = if i == 0 {
+                    q[br.offset] + side * p.psi - br.chain.theta_ref_rad
+                } else {
+                    q[br.offset + i] - q[br.offset + i - 1]
+                };
+                pot += 0.5 * br.chain.spring_stiffness(i) * rel * rel;
+            }
+            if self.contact_enabled {
+                let wall = match br.side {
+                    Side::Lower => Some(lower),
+                    Side::Upper => upper,
+                };
+                if let Some(wall) = wall {
+                    let d = match br.side {
+                        Side::Lower => wall.value - pos[1],
+                        Side::Upper => pos[1] - wall.value,
+                    };
+                    pot += 0.5 * br.contact.stiffness_n_per_m * d.max(0.0).powi(2);
+                }
+            }
+        }
+        let _ = ws;
+        (kin, pot)
+    }
+
+    /// Joint positions of every bristle (world frame, m) at state y, time t.
+    pub fn bristle_shapes(&self, t: f64, y: &[f64]) -> Vec<Vec<[f64; 2]>> {
+        let mut q = Vec::new();
+        let mut qd = Vec::new();
+        let mut qdd = Vec::new();
+        self.expand(t, y, &mut q, &mut qd, &mut qdd);
+        let mut poses = Vec::new();
+        self.segment_poses(&q, &qd, &mut poses);
+        self.bristles
+            .iter()
+            .map(|br| {
+                let p = &poses[br.segment];
+                let rb = rot(p.psi, br.anchor_m);
+                let mut pos = [p.r[0] + rb[0], p.r[1] + rb[1]];
+                let mut pts = vec![pos];
+                for i in 0..br.chain.n_links {
+                    let (s, c) = q[br.offset + i].sin_cos();
+                    pos = [
+                        pos[0] - br.chain.link_length_m * s,
+                        pos[1] - br.side.sign() * br.chain.link_length_m * c,
+                    ];
+                    pts.push(pos);
+                }
+                pts
+            })
+            .collect()
+    }
+
+    /// Segment poses (centre x, y, angle) at state y, time t.
+    pub fn segment_states(&self, t: f64, y: &[f64]) -> Vec<[f64; 3]> {
+        let mut q = Vec::new();
+        let mut qd = Vec::new();
+        let mut qdd = Vec::new();
+        self.expand(t, y, &mut q, &mut qd, &mut qdd);
+        let mut poses = Vec::new();
+        self.segment_poses(&q, &qd, &mut poses);
+        poses.iter().map(|p| [p.r[0], p.r[1], p.psi]).collect()
+    }
+}
+
+/// Dense solve used outside the hot loop (eigen-analysis helpers).
+pub fn dense_solve(a: &mut [f64], n: usize, b: &mut [f64], piv: &mut Vec<usize>) -> bool {
+    lu_solve(a, n, b, piv)
+}

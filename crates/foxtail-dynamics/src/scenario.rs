@@ -1,0 +1,690 @@
+//! Scenario files: a robot described by data (segments, joints, bristles, walls,
+//! how each body coordinate moves) plus the simulation settings. Units follow the
+//! paper (mm, degrees, N, s) with the unit in the field name. Unknown fields are
+//! rejected and every value is validated once, at load, with the field named.
+
+use foxtail_model::config::{ContactConfig, MaterialConfig};
+use foxtail_model::{BristleGeometry, ContactLaw, LinkageSpring, Material};
+use serde::{Deserialize, Serialize};
+
+use crate::model::{Bristle, CoordMode, Joint, JointKind, Model, Segment, Side};
+use crate::profile::Profile;
+use crate::DynamicsError;
+
+/// A translational body coordinate.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum LinearDof {
+    /// Free.
+    Free,
+    /// Prescribed position, mm.
+    PrescribedMm(Profile),
+    /// Free, pushed by a prescribed force, N.
+    ForceN(Profile),
+    /// Held at the height where the neutral static equilibrium of the first bristle
+    /// carries vertical force `fy_n` on the body (y only; resolved by the caller with
+    /// the statics crate before the model is built).
+    HoldAtReference {
+        /// Vertical force on the body, N (negative presses down).
+        fy_n: f64,
+    },
+}
+
+/// The rotation of the root segment.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum AngularDof {
+    /// Free.
+    Free,
+    /// Prescribed angle, degrees (counter-clockwise).
+    PrescribedDeg(Profile),
+    /// Free, with a prescribed torque, N mm.
+    TorqueNMm(Profile),
+}
+
+/// A joint coordinate.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum JointMotion {
+    /// Free.
+    Free,
+    /// Prescribed (mm for prismatic, degrees for revolute).
+    Prescribed(Profile),
+    /// A linear spring-damper on the joint coordinate.
+    Spring {
+        /// Stiffness: N/mm (prismatic) or N mm/deg (revolute).
+        stiffness: f64,
+        /// Damping: N s/mm or N mm s/deg.
+        damping: f64,
+        /// Rest value: mm or deg.
+        rest: f64,
+    },
+}
+
+/// A rigid segment: a PLA plate of the given size.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SegmentConfig {
+    /// Name, referenced by joints and bristles.
+    pub name: String,
+    /// Width (along x), mm.
+    pub width_mm: f64,
+    /// Height (along y), mm.
+    pub height_mm: f64,
+    /// Thickness (out of plane), mm.
+    pub thickness_mm: f64,
+    /// Density, kg/m^3 (default: the bristle material's).
+    #[serde(default)]
+    pub density_kg_m3: Option<f64>,
+    /// Multiplier on mass and inertia (the heavy-robot case), default 1.
+    #[serde(default = "one")]
+    pub mass_scale: f64,
+}
+
+/// A joint between two segments.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct JointConfig {
+    /// Parent segment name (must come earlier in `segments`).
+    pub parent: String,
+    /// Child segment name.
+    pub child: String,
+    /// "revolute" or "prismatic".
+    pub kind: String,
+    /// Anchor on the parent, parent frame, mm.
+    pub parent_anchor_mm: [f64; 2],
+    /// Anchor on the child, child frame, mm.
+    pub child_anchor_mm: [f64; 2],
+    /// How the joint coordinate moves.
+    pub motion: JointMotion,
+    /// Initial joint coordinate (mm or deg), default 0.
+    #[serde(default)]
+    pub initial: f64,
+}
+
+/// Initial bristle shape.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum InitialShape {
+    /// Straight at the reference angle.
+    Rest,
+    /// The neutral static equilibrium at the initial body height (resolved by the
+    /// caller with the statics crate).
+    StaticNeutral,
+    /// Given link angles, degrees.
+    AnglesDeg(Vec<f64>),
+}
+
+/// A bristle.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BristleConfig {
+    /// Name for outputs (default `b<index>`).
+    #[serde(default)]
+    pub name: Option<String>,
+    /// Segment name.
+    pub segment: String,
+    /// Attachment point, segment frame, mm.
+    pub anchor_mm: [f64; 2],
+    /// "lower" or "upper".
+    pub side: String,
+    /// Length, mm.
+    pub length_mm: f64,
+    /// Reference angle, degrees.
+    pub theta_ref_deg: f64,
+    /// Number of links.
+    pub n_links: i64,
+    /// Width, mm (default 0.4).
+    #[serde(default = "pt4")]
+    pub width_mm: f64,
+    /// Thickness, mm (default 0.4).
+    #[serde(default = "pt4")]
+    pub thickness_mm: f64,
+    /// Initial shape (default rest).
+    #[serde(default = "rest")]
+    pub initial: InitialShape,
+}
+
+/// The root segment's coordinates.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RootConfig {
+    /// x motion.
+    pub x: LinearDof,
+    /// y motion.
+    pub y: LinearDof,
+    /// Rotation.
+    pub rotation: AngularDof,
+    /// Initial x, mm (ignored when prescribed).
+    #[serde(default)]
+    pub initial_x_mm: f64,
+    /// Initial y, mm (ignored when prescribed).
+    #[serde(default)]
+    pub initial_y_mm: f64,
+    /// Initial rotation, degrees (ignored when prescribed).
+    #[serde(default)]
+    pub initial_rotation_deg: f64,
+}
+
+/// The walls.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WallsConfig {
+    /// Lower wall height, mm (default constant 0).
+    #[serde(default = "zero_profile")]
+    pub lower_mm: Profile,
+    /// Upper wall height, mm (absent: no upper wall).
+    #[serde(default)]
+    pub upper_mm: Option<Profile>,
+}
+
+/// Joint damping model (MODEL.md).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DampingModel {
+    /// c_i = beta k_i with beta = 2 zeta / omega_1 (first mode has exactly zeta).
+    StiffnessProportional,
+    /// c_i = 2 zeta sqrt(k_i J_i), J_i = m l^2 / 3.
+    PerJoint,
+}
+
+/// How a run ends early.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SteadySlideStop {
+    /// Index of the bristle to watch.
+    pub bristle: usize,
+    /// Stop once its tip has slid (|tip x velocity| > this fraction of the body's
+    /// x speed) continuously for `duration_s`.
+    #[serde(default = "half")]
+    pub speed_fraction: f64,
+    /// How long the slide must last, s.
+    pub duration_s: f64,
+}
+
+/// Integration and output settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimulationConfig {
+    /// Simulated time, s (an upper bound when a stop condition is given).
+    pub duration_s: f64,
+    /// Output sample interval, s.
+    pub sample_interval_s: f64,
+    /// Relative tolerance (default 1e-5).
+    #[serde(default = "rtol")]
+    pub rtol: f64,
+    /// Absolute tolerance on angles, rad (default 1e-7).
+    #[serde(default = "atol_angle")]
+    pub atol_angle_rad: f64,
+    /// Absolute tolerance on positions, m (default 1e-9).
+    #[serde(default = "atol_pos")]
+    pub atol_position_m: f64,
+    /// Absolute tolerance on angular rates, rad/s (default 1e-5: the tip speed error of a
+    /// 15 mm bristle stays below the friction's characteristic velocity).
+    #[serde(default = "atol_rate")]
+    pub atol_rate_rad_s: f64,
+    /// Absolute tolerance on velocities, m/s (default 1e-7, a tenth of gamma).
+    #[serde(default = "atol_vel")]
+    pub atol_velocity_m_s: f64,
+    /// Largest step, s (default: the sample interval).
+    #[serde(default)]
+    pub max_step_s: Option<f64>,
+    /// Joint damping model.
+    #[serde(default = "damping")]
+    pub damping: DampingModel,
+    /// Optional early stop once a bristle slides steadily.
+    #[serde(default)]
+    pub stop_on_steady_slide: Option<SteadySlideStop>,
+    /// Switch contact off (conservation tests).
+    #[serde(default = "yes")]
+    pub contact: bool,
+}
+
+/// A scenario file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Free text: what this scenario shows and the choices made.
+    #[serde(default)]
+    pub description: String,
+    /// Bristle material.
+    pub material: MaterialConfig,
+    /// Wall contact.
+    pub contact: ContactConfig,
+    /// Gravity, m/s^2.
+    #[serde(default = "gravity")]
+    pub gravity_m_s2: f64,
+    /// Segments; the first is the root.
+    pub segments: Vec<SegmentConfig>,
+    /// Root coordinates.
+    pub root: RootConfig,
+    /// Joints.
+    #[serde(default)]
+    pub joints: Vec<JointConfig>,
+    /// Bristles.
+    pub bristles: Vec<BristleConfig>,
+    /// Walls.
+    #[serde(default = "default_walls")]
+    pub walls: WallsConfig,
+    /// Simulation settings.
+    pub simulation: SimulationConfig,
+}
+
+fn one() -> f64 {
+    1.0
+}
+fn half() -> f64 {
+    0.5
+}
+fn pt4() -> f64 {
+    0.4
+}
+fn yes() -> bool {
+    true
+}
+fn rest() -> InitialShape {
+    InitialShape::Rest
+}
+fn zero_profile() -> Profile {
+    Profile::Constant(0.0)
+}
+fn default_walls() -> WallsConfig {
+    WallsConfig {
+        lower_mm: zero_profile(),
+        upper_mm: None,
+    }
+}
+fn rtol() -> f64 {
+    1e-5
+}
+fn atol_angle() -> f64 {
+    1e-7
+}
+fn atol_pos() -> f64 {
+    1e-9
+}
+fn atol_rate() -> f64 {
+    1e-5
+}
+fn atol_vel() -> f64 {
+    1e-7
+}
+fn damping() -> DampingModel {
+    DampingModel::StiffnessProportional
+}
+fn gravity() -> f64 {
+    foxtail_model::STANDARD_GRAVITY_M_S2
+}
+
+fn bad(field: impl Into<String>, reason: impl Into<String>) -> DynamicsError {
+    DynamicsError::InvalidConfig {
+        field: field.into(),
+        reason: reason.into(),
+    }
+}
+
+fn positive(field: String, v: f64) -> Result<f64, DynamicsError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(bad(field, format!("{v} must be a finite number > 0")))
+    }
+}
+
+/// Lowest natural frequency of a chain clamped at its root (no contact, no gravity,
+/// small motion about the straight shape), rad/s: the smallest root of
+/// det(K - w^2 M) = 0, from the eigenvalues of M^-1 K (faer).
+pub fn fundamental_frequency_rad_s(chain: &LinkageSpring) -> f64 {
+    use faer::linalg::solvers::Solve;
+    let n = chain.n_links;
+    let k = chain.stiffness_matrix();
+    let m = chain.linear_mass_matrix();
+    let km = faer::Mat::from_fn(n, n, |i, j| k[i * n + j]);
+    let mm = faer::Mat::from_fn(n, n, |i, j| m[i * n + j]);
+    let a = mm.partial_piv_lu().solve(&km);
+    let w2 = a
+        .eigenvalues()
+        .map(|v| v.iter().map(|c| c.re).fold(f64::INFINITY, f64::min))
+        .unwrap_or(f64::NAN);
+    w2.sqrt()
+}
+
+/// Joint dampers for a chain (MODEL.md "Joint damping").
+pub fn joint_damping(chain: &LinkageSpring, zeta: f64, model: DampingModel) -> Vec<f64> {
+    let n = chain.n_links;
+    match model {
+        DampingModel::StiffnessProportional => {
+            let beta = 2.0 * zeta / fundamental_frequency_rad_s(chain);
+            (0..n).map(|i| beta * chain.spring_stiffness(i)).collect()
+        }
+        DampingModel::PerJoint => {
+            let j = chain.link_mass_kg * chain.link_length_m.powi(2) / 3.0;
+            (0..n)
+                .map(|i| 2.0 * zeta * (chain.spring_stiffness(i) * j).sqrt())
+                .collect()
+        }
+    }
+}
+
+/// A built model with its initial state and settings.
+#[derive(Debug, Clone)]
+pub struct Built {
+    /// The model.
+    pub model: Model,
+    /// Initial full coordinate vector q (SI), free and prescribed.
+    pub q0: Vec<f64>,
+    /// Bristle names.
+    pub bristle_names: Vec<String>,
+    /// Bristles whose initial shape is "static_neutral" (the caller fills them in).
+    pub needs_static_neutral: Vec<usize>,
+}
+
+impl Scenario {
+    /// Parse JSON text.
+    pub fn from_json(text: &str) -> Result<Self, DynamicsError> {
+        serde_json::from_str(text).map_err(|e| bad("(file)", e.to_string()))
+    }
+
+    /// The material and contact law, validated.
+    pub fn material_and_contact(&self) -> Result<(Material, ContactLaw), DynamicsError> {
+        let m = &self.material;
+        let material = Material::new(m.density_kg_m3, m.youngs_modulus_mpa * 1e6, m.damping_ratio)?;
+        let c = &self.contact;
+        let contact = ContactLaw::new(
+            c.ground_stiffness_n_per_m,
+            c.ground_damping_n_s_per_m,
+            c.mu_k,
+            c.characteristic_velocity_mm_s * 1e-3,
+        )?;
+        Ok((material, contact))
+    }
+
+    /// Validate and build the model. `y_hold_m` supplies the height for a
+    /// `hold_at_reference` y coordinate (resolved by the caller).
+    pub fn build(&self, y_hold_m: Option<f64>) -> Result<Built, DynamicsError> {
+        let (material, contact) = self.material_and_contact()?;
+        if !(self.gravity_m_s2.is_finite() && self.gravity_m_s2 >= 0.0) {
+            return Err(bad("gravity_m_s2", "must be a finite number >= 0"));
+        }
+        if self.segments.is_empty() {
+            return Err(bad(
+                "segments",
+                "at least one segment (the root body) is needed",
+            ));
+        }
+        let sim = &self.simulation;
+        positive("simulation.duration_s".into(), sim.duration_s)?;
+        positive("simulation.sample_interval_s".into(), sim.sample_interval_s)?;
+        if !(sim.rtol > 1e-13 && sim.rtol < 0.1) {
+            return Err(bad(
+                "simulation.rtol",
+                format!("{} must be in (1e-13, 0.1)", sim.rtol),
+            ));
+        }
+        for (f, v) in [
+            ("simulation.atol_angle_rad", sim.atol_angle_rad),
+            ("simulation.atol_position_m", sim.atol_position_m),
+            ("simulation.atol_rate_rad_s", sim.atol_rate_rad_s),
+            ("simulation.atol_velocity_m_s", sim.atol_velocity_m_s),
+        ] {
+            positive(f.into(), v)?;
+        }
+        let mut segments = Vec::new();
+        for (i, s) in self.segments.iter().enumerate() {
+            let f = |k: &str| format!("segments[{i}].{k}");
+            let w = positive(f("width_mm"), s.width_mm)? * 1e-3;
+            let h = positive(f("height_mm"), s.height_mm)? * 1e-3;
+            let t = positive(f("thickness_mm"), s.thickness_mm)? * 1e-3;
+            let rho = positive(
+                f("density_kg_m3"),
+                s.density_kg_m3.unwrap_or(material.density_kg_m3),
+            )?;
+            let scale = positive(f("mass_scale"), s.mass_scale)?;
+            let mass = rho * w * h * t * scale;
+            segments.push(Segment {
+                name: s.name.clone(),
+                mass_kg: mass,
+                inertia_kg_m2: mass * (w * w + h * h) / 12.0,
+                width_m: w,
+                height_m: h,
+            });
+        }
+        let seg_index = |name: &str, field: String| -> Result<usize, DynamicsError> {
+            segments
+                .iter()
+                .position(|s| s.name == name)
+                .ok_or_else(|| bad(field, format!("no segment named `{name}`")))
+        };
+        let mut coords = Vec::new();
+        let mut q0 = Vec::new();
+        let r = &self.root;
+        let lin =
+            |d: &LinearDof, field: &str, init_mm: f64| -> Result<(CoordMode, f64), DynamicsError> {
+                Ok(match d {
+                    LinearDof::Free => (CoordMode::Free, init_mm * 1e-3),
+                    LinearDof::PrescribedMm(p) => {
+                        p.validate(field)?;
+                        (
+                            CoordMode::Prescribed(p.clone(), 1e-3),
+                            p.eval(0.0).value * 1e-3,
+                        )
+                    }
+                    LinearDof::ForceN(p) => {
+                        p.validate(field)?;
+                        (CoordMode::Forced(p.clone(), 1.0), init_mm * 1e-3)
+                    }
+                    LinearDof::HoldAtReference { fy_n } => {
+                        let h = y_hold_m.ok_or_else(|| {
+                            bad(field, "hold_at_reference must be resolved by the caller")
+                        })?;
+                        if *fy_n >= 0.0 {
+                            return Err(bad(field, "fy_n must be negative (pressing down)"));
+                        }
+                        (CoordMode::Prescribed(Profile::Constant(h * 1e3), 1e-3), h)
+                    }
+                })
+            };
+        if matches!(r.x, LinearDof::HoldAtReference { .. }) {
+            return Err(bad("root.x", "hold_at_reference applies to y only"));
+        }
+        for (d, field, init) in [
+            (&r.x, "root.x", r.initial_x_mm),
+            (&r.y, "root.y", r.initial_y_mm),
+        ] {
+            let (m, v) = lin(d, field, init)?;
+            coords.push(m);
+            q0.push(v);
+        }
+        let (m, v) = match &r.rotation {
+            AngularDof::Free => (CoordMode::Free, r.initial_rotation_deg.to_radians()),
+            AngularDof::PrescribedDeg(p) => {
+                p.validate("root.rotation")?;
+                (
+                    CoordMode::Prescribed(p.clone(), 1f64.to_radians()),
+                    p.eval(0.0).value.to_radians(),
+                )
+            }
+            AngularDof::TorqueNMm(p) => {
+                p.validate("root.rotation")?;
+                (
+                    CoordMode::Forced(p.clone(), 1e-3),
+                    r.initial_rotation_deg.to_radians(),
+                )
+            }
+        };
+        coords.push(m);
+        q0.push(v);
+        let mut joints = Vec::new();
+        for (j, jc) in self.joints.iter().enumerate() {
+            let f = |k: &str| format!("joints[{j}].{k}");
+            let parent = seg_index(&jc.parent, f("parent"))?;
+            let child = seg_index(&jc.child, f("child"))?;
+            if child != j + 1 || parent >= child {
+                return Err(bad(
+                    f("child"),
+                    "joints must be listed in segment order: joint i attaches segments[i+1] to an earlier segment",
+                ));
+            }
+            let kind = match jc.kind.as_str() {
+                "revolute" => JointKind::Revolute,
+                "prismatic" => JointKind::Prismatic,
+                other => {
+                    return Err(bad(
+                        f("kind"),
+                        format!("`{other}`: use \"revolute\" or \"prismatic\""),
+                    ))
+                }
+            };
+            // SI scale of the joint coordinate
+            let scale = if kind == JointKind::Revolute {
+                1f64.to_radians()
+            } else {
+                1e-3
+            };
+            let (mode, init, spring) = match &jc.motion {
+                JointMotion::Free => (CoordMode::Free, jc.initial * scale, None),
+                JointMotion::Prescribed(p) => {
+                    p.validate(&f("motion"))?;
+                    (
+                        CoordMode::Prescribed(p.clone(), scale),
+                        p.eval(0.0).value * scale,
+                        None,
+                    )
+                }
+                JointMotion::Spring {
+                    stiffness,
+                    damping,
+                    rest,
+                } => {
+                    if !(*stiffness >= 0.0 && *damping >= 0.0) {
+                        return Err(bad(f("motion"), "stiffness and damping must be >= 0"));
+                    }
+                    // N/mm -> N/m; N mm/deg -> N m/rad
+                    let (ks, cs) = if kind == JointKind::Revolute {
+                        (stiffness * 1e-3 / scale, damping * 1e-3 / scale)
+                    } else {
+                        (stiffness * 1e3, damping * 1e3)
+                    };
+                    (
+                        CoordMode::Free,
+                        jc.initial * scale,
+                        Some((ks, cs, rest * scale)),
+                    )
+                }
+            };
+            coords.push(mode);
+            q0.push(init);
+            joints.push(Joint {
+                parent,
+                child,
+                kind,
+                parent_anchor_m: [jc.parent_anchor_mm[0] * 1e-3, jc.parent_anchor_mm[1] * 1e-3],
+                child_anchor_m: [jc.child_anchor_mm[0] * 1e-3, jc.child_anchor_mm[1] * 1e-3],
+                spring,
+            });
+        }
+        if segments.len() != joints.len() + 1 {
+            return Err(bad(
+                "joints",
+                format!(
+                    "{} segments need {} joints (a tree rooted at the first)",
+                    segments.len(),
+                    segments.len() - 1
+                ),
+            ));
+        }
+        if self.bristles.is_empty() {
+            return Err(bad("bristles", "at least one bristle is needed"));
+        }
+        let mut bristles = Vec::new();
+        let mut names = Vec::new();
+        let mut needs = Vec::new();
+        for (b, bc) in self.bristles.iter().enumerate() {
+            let f = |k: &str| format!("bristles[{b}].{k}");
+            let segment = seg_index(&bc.segment, f("segment"))?;
+            let side = match bc.side.as_str() {
+                "lower" => Side::Lower,
+                "upper" => Side::Upper,
+                other => {
+                    return Err(bad(
+                        f("side"),
+                        format!("`{other}`: use \"lower\" or \"upper\""),
+                    ))
+                }
+            };
+            if bc.n_links < 1 {
+                return Err(bad(
+                    f("n_links"),
+                    format!("{} must be an integer >= 1", bc.n_links),
+                ));
+            }
+            let geometry = BristleGeometry {
+                length_m: positive(f("length_mm"), bc.length_mm)? * 1e-3,
+                width_m: positive(f("width_mm"), bc.width_mm)? * 1e-3,
+                thickness_m: positive(f("thickness_mm"), bc.thickness_mm)? * 1e-3,
+                theta_ref_rad: bc.theta_ref_deg.to_radians(),
+                n_links: bc.n_links as usize,
+            };
+            geometry
+                .validate()
+                .map_err(|e| bad(f("theta_ref_deg"), e.to_string()))?;
+            let chain = LinkageSpring::from_material(&geometry, &material, 1.0)?;
+            let damping = joint_damping(&chain, material.damping_ratio, sim.damping);
+            let offset = coords.len();
+            let n = chain.n_links;
+            match &bc.initial {
+                InitialShape::Rest => q0.extend(std::iter::repeat_n(chain.theta_ref_rad, n)),
+                InitialShape::StaticNeutral => {
+                    needs.push(b);
+                    q0.extend(std::iter::repeat_n(chain.theta_ref_rad, n));
+                }
+                InitialShape::AnglesDeg(a) => {
+                    if a.len() != n {
+                        return Err(bad(
+                            f("initial"),
+                            format!("{} angles given for {n} links", a.len()),
+                        ));
+                    }
+                    q0.extend(a.iter().map(|d| d.to_radians()));
+                }
+            }
+            for _ in 0..n {
+                coords.push(CoordMode::Free);
+            }
+            names.push(bc.name.clone().unwrap_or_else(|| format!("b{b}")));
+            bristles.push(Bristle {
+                name: names[b].clone(),
+                segment,
+                anchor_m: [bc.anchor_mm[0] * 1e-3, bc.anchor_mm[1] * 1e-3],
+                side,
+                chain,
+                damping_n_m_s: damping,
+                contact,
+                offset,
+            });
+        }
+        self.walls.lower_mm.validate("walls.lower_mm")?;
+        if let Some(u) = &self.walls.upper_mm {
+            u.validate("walls.upper_mm")?;
+        }
+        let mut model = Model {
+            segments,
+            joints,
+            bristles,
+            coords,
+            lower_wall: (self.walls.lower_mm.clone(), 1e-3),
+            upper_wall: self.walls.upper_mm.clone().map(|p| (p, 1e-3)),
+            gravity_m_s2: self.gravity_m_s2,
+            contact_enabled: sim.contact,
+            free_of: Vec::new(),
+            free_coords: Vec::new(),
+        };
+        model.index();
+        Ok(Built {
+            model,
+            q0,
+            bristle_names: names,
+            needs_static_neutral: needs,
+        })
+    }
+}

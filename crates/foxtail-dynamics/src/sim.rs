@@ -1,0 +1,289 @@
+//! Running a scenario: the first-order ODE y = (q_F, q_dot_F) for the Radau IIA
+//! integrator, sampling, progress, and the run report.
+
+use std::time::Instant;
+
+use serde::Serialize;
+
+use crate::model::{Model, TipForces, Workspace};
+use crate::radau::{integrate, Control, IntegrationStats, OdeSystem, RadauSettings};
+use crate::scenario::{SimulationConfig, SteadySlideStop};
+use crate::DynamicsError;
+
+/// The equations of motion as an ODE.
+pub struct RobotOde<'a> {
+    /// The model.
+    pub model: &'a Model,
+    ws: Workspace,
+    acc: Vec<f64>,
+    /// Set when the mass matrix was singular in an evaluation.
+    pub singular: bool,
+}
+
+impl<'a> RobotOde<'a> {
+    /// Wrap a model.
+    pub fn new(model: &'a Model) -> Self {
+        RobotOde {
+            model,
+            ws: Workspace::default(),
+            acc: vec![0.0; model.n_free()],
+            singular: false,
+        }
+    }
+
+    /// Tip forces after evaluating the right-hand side at (t, y).
+    pub fn tips_at(&mut self, t: f64, y: &[f64]) -> Vec<TipForces> {
+        let mut dy = vec![0.0; y.len()];
+        self.rhs(t, y, &mut dy);
+        self.ws.tips.clone()
+    }
+}
+
+impl OdeSystem for RobotOde<'_> {
+    fn dim(&self) -> usize {
+        2 * self.model.n_free()
+    }
+
+    fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
+        let nf = self.model.n_free();
+        if !self.model.accelerations(t, y, &mut self.acc, &mut self.ws) {
+            self.singular = true;
+            dy.fill(f64::NAN);
+            return;
+        }
+        dy[..nf].copy_from_slice(&y[nf..2 * nf]);
+        dy[nf..2 * nf].copy_from_slice(&self.acc);
+    }
+}
+
+/// One output sample.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Sample {
+    /// Time, s.
+    pub t_s: f64,
+    /// Segment poses (x m, y m, angle rad).
+    pub segments: Vec<[f64; 3]>,
+    /// Tip forces and positions per bristle.
+    pub tips: Vec<TipSample>,
+}
+
+/// A bristle's tip in a sample.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct TipSample {
+    /// Normal force, N.
+    pub normal_force_n: f64,
+    /// Friction force, N.
+    pub friction_force_n: f64,
+    /// Tip x, m.
+    pub tip_x_m: f64,
+    /// Tip y, m.
+    pub tip_y_m: f64,
+    /// Tip x velocity, m/s.
+    pub tip_vx_m_s: f64,
+}
+
+/// The run report.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RunReport {
+    /// Accepted steps.
+    pub steps: usize,
+    /// Rejected steps.
+    pub rejected_steps: usize,
+    /// Right-hand-side evaluations (including those for Jacobians).
+    pub rhs_evals: usize,
+    /// Jacobian evaluations.
+    pub jacobian_evals: usize,
+    /// LU factorisations (each a real and a complex one).
+    pub lu_factorizations: usize,
+    /// Newton iterations.
+    pub newton_iterations: usize,
+    /// Wall-clock time, s.
+    pub wall_time_s: f64,
+    /// Simulated time reached, s.
+    pub t_end_s: f64,
+    /// Smallest step taken, s.
+    pub min_step_s: f64,
+    /// Why the run ended: "duration", "steady_slide" or an error message.
+    pub ended: String,
+}
+
+impl RunReport {
+    fn from_stats(s: &IntegrationStats, wall: f64, t_end: f64, ended: String) -> Self {
+        RunReport {
+            steps: s.steps,
+            rejected_steps: s.rejected_steps,
+            rhs_evals: s.rhs_evals,
+            jacobian_evals: s.jacobian_evals,
+            lu_factorizations: s.lu_factorizations,
+            newton_iterations: s.newton_iterations,
+            wall_time_s: wall,
+            t_end_s: t_end,
+            min_step_s: s.min_step_taken,
+            ended,
+        }
+    }
+}
+
+/// Outcome of a run: samples so far, final state, report, and the error if any.
+#[derive(Debug, Clone)]
+pub struct Run {
+    /// Samples, evenly spaced.
+    pub samples: Vec<Sample>,
+    /// The free state y at each sample.
+    pub states: Vec<Vec<f64>>,
+    /// Free state y at the end.
+    pub y_end: Vec<f64>,
+    /// Report.
+    pub report: RunReport,
+    /// The failure, if the integrator stopped early.
+    pub error: Option<DynamicsError>,
+}
+
+/// Integrator settings from the scenario: per-component tolerances (positions and
+/// angles for the coordinates, velocities and rates for their derivatives).
+pub fn radau_settings(model: &Model, sim: &SimulationConfig) -> RadauSettings {
+    let nf = model.n_free();
+    let mut atol = vec![0.0; 2 * nf];
+    for (k, &i) in model.free_coords.iter().enumerate() {
+        let angular = i == 2
+            || (i >= 3
+                && i < model.n_body()
+                && model.joints[i - 3].kind == crate::model::JointKind::Revolute)
+            || i >= model.n_body();
+        atol[k] = if angular {
+            sim.atol_angle_rad
+        } else {
+            sim.atol_position_m
+        };
+        atol[nf + k] = if angular {
+            sim.atol_rate_rad_s
+        } else {
+            sim.atol_velocity_m_s
+        };
+    }
+    RadauSettings {
+        rtol: sim.rtol,
+        atol,
+        initial_step: 1e-7,
+        max_step: sim.max_step_s.unwrap_or(sim.sample_interval_s),
+        ..RadauSettings::default()
+    }
+}
+
+/// Simulate from the free state `y0`. `progress(t)` is called after every step.
+pub fn simulate(
+    model: &Model,
+    y0: &[f64],
+    sim: &SimulationConfig,
+    mut progress: impl FnMut(f64),
+) -> Run {
+    let start = Instant::now();
+    let settings = radau_settings(model, sim);
+    let n_samples = (sim.duration_s / sim.sample_interval_s).floor() as usize;
+    let times: Vec<f64> = (0..=n_samples)
+        .map(|i| i as f64 * sim.sample_interval_s)
+        .filter(|t| *t <= sim.duration_s)
+        .collect();
+    let mut ode = RobotOde::new(model);
+    let mut samples = Vec::with_capacity(times.len());
+    let mut states = Vec::with_capacity(times.len());
+    let mut probe = RobotOde::new(model);
+    let stop: Option<SteadySlideStop> = sim.stop_on_steady_slide.clone();
+    let mut sliding_since: Option<f64> = None;
+    let mut stopped_steady = false;
+    let result = integrate(
+        &mut ode,
+        0.0,
+        y0,
+        sim.duration_s,
+        &times,
+        &settings,
+        |t, y| {
+            let tips = probe.tips_at(t, y);
+            states.push(y.to_vec());
+            let segs = model.segment_states(t, y);
+            samples.push(Sample {
+                t_s: t,
+                segments: segs,
+                tips: tips
+                    .iter()
+                    .map(|tp| TipSample {
+                        normal_force_n: tp.normal_force_n,
+                        friction_force_n: tp.friction_force_n,
+                        tip_x_m: tp.tip_m[0],
+                        tip_y_m: tp.tip_m[1],
+                        tip_vx_m_s: tp.tip_velocity_m_s[0],
+                    })
+                    .collect(),
+            });
+            if let Some(s) = &stop {
+                if let Some(tp) = tips.get(s.bristle) {
+                    // body x speed from the prescribed or free x coordinate
+                    let body_vx = {
+                        let mut q = Vec::new();
+                        let mut qd = Vec::new();
+                        let mut qdd = Vec::new();
+                        model.expand(t, y, &mut q, &mut qd, &mut qdd);
+                        qd[0]
+                    };
+                    let slides = body_vx.abs() > 0.0
+                        && (tp.tip_velocity_m_s[0] * body_vx.signum())
+                            > s.speed_fraction * body_vx.abs();
+                    if slides {
+                        let since = *sliding_since.get_or_insert(t);
+                        if t - since >= s.duration_s {
+                            stopped_steady = true;
+                            return Control::Stop;
+                        }
+                    } else {
+                        sliding_since = None;
+                    }
+                }
+            }
+            Control::Continue
+        },
+        |t, _y, _stats| progress(t),
+    );
+    let wall = start.elapsed().as_secs_f64();
+    match result {
+        Ok(sol) => Run {
+            samples,
+            states,
+            y_end: sol.y,
+            report: RunReport::from_stats(
+                &sol.stats,
+                wall,
+                sol.t,
+                if stopped_steady {
+                    "steady_slide".into()
+                } else {
+                    "duration".into()
+                },
+            ),
+            error: None,
+        },
+        Err(f) => {
+            let err = DynamicsError::Integration {
+                t_s: f.t,
+                source: f.error.clone(),
+            };
+            Run {
+                samples,
+                states,
+                y_end: f.y.clone(),
+                report: RunReport::from_stats(&f.stats, wall, f.t, err.to_string()),
+                error: Some(err),
+            }
+        }
+    }
+}
+
+/// The free state vector from a full coordinate vector (velocities zero).
+pub fn initial_state(model: &Model, q0: &[f64]) -> Vec<f64> {
+    let nf = model.n_free();
+    let mut y = vec![0.0; 2 * nf];
+    for (k, &i) in model.free_coords.iter().enumerate() {
+        y[k] = q0[i];
+    }
+    y
+}

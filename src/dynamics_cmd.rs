@@ -1,0 +1,406 @@
+//! `foxtail simulate`: run a scenario file and write its time series, summary and
+//! figures.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use anyhow::Context;
+use foxtail_dynamics::scenario::{Built, LinearDof, Scenario};
+use foxtail_dynamics::sim::{initial_state, simulate, Run};
+use foxtail_model::config::{BristleConfig, BristleSetupConfig, EnvironmentConfig};
+use foxtail_model::BristleSetup;
+use foxtail_statics::force_ratio::neutral_equilibrium;
+use foxtail_statics::{reference_height_m, Ground, NewtonWorkspace, StaticsSettings};
+use indicatif::{ProgressBar, ProgressStyle};
+use plotters::style::RGBColor;
+use serde_json::{json, Value};
+
+use crate::output::{write_atomic, write_figure, write_json};
+use crate::plot::{self, Series};
+use crate::UsageError;
+
+const PALETTE: [RGBColor; 8] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+];
+
+/// Set a dotted path (`root.y.prescribed_mm.constant`, `bristles.0.length_mm`) in a
+/// JSON value; the path must exist, so typos are caught.
+fn set_path(root: &mut Value, key: &str, raw: &str) -> Result<(), UsageError> {
+    let value: Value = serde_json::from_str(raw).unwrap_or_else(|_| Value::String(raw.to_string()));
+    let mut cur = root;
+    let parts: Vec<&str> = key.split('.').collect();
+    for (i, p) in parts.iter().enumerate() {
+        let last = i + 1 == parts.len();
+        let next = match cur {
+            Value::Object(o) => {
+                if !o.contains_key(*p) {
+                    let keys: Vec<&String> = o.keys().collect();
+                    return Err(UsageError(format!(
+                        "--set {key}: no field `{p}` here (fields: {})",
+                        keys.iter()
+                            .map(|k| k.as_str())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    )));
+                }
+                o.get_mut(*p).unwrap()
+            }
+            Value::Array(a) => {
+                let idx: usize = p
+                    .parse()
+                    .map_err(|_| UsageError(format!("--set {key}: `{p}` must be an index")))?;
+                let len = a.len();
+                a.get_mut(idx).ok_or_else(|| {
+                    UsageError(format!(
+                        "--set {key}: index {idx} out of range (length {len})"
+                    ))
+                })?
+            }
+            _ => {
+                return Err(UsageError(format!(
+                    "--set {key}: `{p}` is inside a plain value"
+                )))
+            }
+        };
+        if last {
+            *next = value;
+            return Ok(());
+        }
+        cur = next;
+    }
+    Ok(())
+}
+
+/// The statics setup of bristle `b` (for static initial states).
+fn setup_of(sc: &Scenario, b: usize) -> anyhow::Result<BristleSetup> {
+    let bc = &sc.bristles[b];
+    let ground = sc.walls.lower_mm.eval(0.0).value;
+    BristleSetupConfig {
+        description: String::new(),
+        bristle: BristleConfig {
+            length_mm: bc.length_mm,
+            width_mm: bc.width_mm,
+            thickness_mm: bc.thickness_mm,
+            theta_ref_deg: bc.theta_ref_deg,
+            n_links: bc.n_links,
+            stiffness_ratio: 1.0,
+        },
+        material: sc.material.clone(),
+        contact: sc.contact.clone(),
+        environment: EnvironmentConfig {
+            gravity_m_s2: sc.gravity_m_s2,
+            ground_height_mm: ground,
+        },
+    }
+    .resolve()
+    .map_err(|e| UsageError(format!("bristles[{b}]: {e}")).into())
+}
+
+/// Build the model, resolving `hold_at_reference` and `static_neutral` with the
+/// statics crate (lower bristles on the root segment, body not rotated).
+pub fn resolve(sc: &Scenario) -> anyhow::Result<Built> {
+    let st = StaticsSettings::default();
+    let mut ws = NewtonWorkspace::default();
+    let anchor_y = |b: usize| sc.bristles[b].anchor_mm[1] * 1e-3;
+    let hold = match &sc.root.y {
+        LinearDof::HoldAtReference { fy_n } => {
+            if *fy_n >= 0.0 {
+                return Err(UsageError(format!(
+                    "root.y.hold_at_reference.fy_n = {fy_n}: must be negative (pressing down)"
+                ))
+                .into());
+            }
+            let s = setup_of(sc, 0)?;
+            let h = reference_height_m(&s, Ground::Penalty, -fy_n, &st, &mut ws)
+                .map_err(|e| UsageError(format!("root.y.hold_at_reference: {e}")))?;
+            Some(h - anchor_y(0))
+        }
+        _ => None,
+    };
+    let mut built = sc.build(hold).map_err(|e| UsageError(e.to_string()))?;
+    for b in built.needs_static_neutral.clone() {
+        let br = &built.model.bristles[b];
+        if br.segment != 0 || br.side != foxtail_dynamics::model::Side::Lower {
+            return Err(UsageError(format!(
+                "bristles[{b}].initial: static_neutral needs a lower bristle on the root segment"
+            ))
+            .into());
+        }
+        let root_h = built.q0[1] + anchor_y(b);
+        let s = setup_of(sc, b)?;
+        let eq = neutral_equilibrium(&s, Ground::Penalty, root_h, None, &st, &mut ws)
+            .map_err(|e| UsageError(format!("bristles[{b}].initial static_neutral: {e}")))?;
+        let off = br.offset;
+        built.q0[off..off + eq.angles_rad.len()].copy_from_slice(&eq.angles_rad);
+    }
+    Ok(built)
+}
+
+/// Load a scenario file with `--set` overrides.
+pub fn load_scenario(path: &Path, sets: &[String]) -> anyhow::Result<(Scenario, Value)> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("reading scenario {}", path.display()))?;
+    let mut v: Value = serde_json::from_str(&text)
+        .map_err(|e| UsageError(format!("scenario {}: invalid JSON: {e}", path.display())))?;
+    for s in sets {
+        let (k, raw) = s.split_once('=').ok_or_else(|| {
+            UsageError(format!(
+                "--set `{s}`: expected key=value, e.g. --set simulation.rtol=1e-6"
+            ))
+        })?;
+        set_path(&mut v, k.trim(), raw.trim())?;
+    }
+    let sc: Scenario = serde_json::from_value(v.clone())
+        .map_err(|e| UsageError(format!("scenario {}: {e}", path.display())))?;
+    Ok((sc, v))
+}
+
+fn write_outputs(
+    sc: &Scenario,
+    built: &Built,
+    resolved: &Value,
+    run: &Run,
+    dir: &Path,
+) -> anyhow::Result<()> {
+    let model = &built.model;
+    // time series
+    let mut csv = String::from("t_s");
+    for s in &model.segments {
+        let _ = write!(csv, ",{0}_x_mm,{0}_y_mm,{0}_angle_deg", s.name);
+    }
+    for name in &built.bristle_names {
+        let _ = write!(
+            csv,
+            ",{0}_normal_n,{0}_friction_n,{0}_tip_x_mm,{0}_tip_y_mm",
+            name
+        );
+    }
+    csv.push('\n');
+    for s in &run.samples {
+        let _ = write!(csv, "{:.6}", s.t_s);
+        for p in &s.segments {
+            let _ = write!(
+                csv,
+                ",{:.9},{:.9},{:.9}",
+                p[0] * 1e3,
+                p[1] * 1e3,
+                p[2].to_degrees()
+            );
+        }
+        for t in &s.tips {
+            let _ = write!(
+                csv,
+                ",{:.9e},{:.9e},{:.9},{:.9}",
+                t.normal_force_n,
+                t.friction_force_n,
+                t.tip_x_m * 1e3,
+                t.tip_y_m * 1e3
+            );
+        }
+        csv.push('\n');
+    }
+    write_atomic(&dir.join("timeseries.csv"), csv.as_bytes())?;
+
+    let first = run.samples.first();
+    let last = run.samples.last();
+    let mut net = serde_json::Map::new();
+    if let (Some(a), Some(b)) = (first, last) {
+        for (i, s) in model.segments.iter().enumerate() {
+            net.insert(s.name.clone(), json!(b.segments[i][0] - a.segments[i][0]));
+        }
+    }
+    let final_tips: Vec<Value> = last
+        .map(|s| {
+            s.tips
+                .iter()
+                .zip(&built.bristle_names)
+                .map(|(t, n)| json!({"bristle": n, "normal_force_n": t.normal_force_n, "friction_force_n": t.friction_force_n, "tip_x_m": t.tip_x_m, "tip_y_m": t.tip_y_m}))
+                .collect()
+        })
+        .unwrap_or_default();
+    let summary = json!({
+        "net_displacement_m": net,
+        "final": final_tips,
+        "report": run.report,
+        "error": run.error.as_ref().map(|e| e.to_string()),
+        "config": resolved,
+    });
+    write_json(&dir.join("summary.json"), &summary)?;
+
+    // figures
+    let per_bristle =
+        |f: &dyn Fn(&foxtail_dynamics::sim::TipSample) -> f64, dashed: bool| -> Vec<Series> {
+            built
+                .bristle_names
+                .iter()
+                .enumerate()
+                .map(|(b, name)| Series {
+                    label: name.clone(),
+                    points: run.samples.iter().map(|s| (s.t_s, f(&s.tips[b]))).collect(),
+                    color: PALETTE[b % PALETTE.len()],
+                    dashed,
+                })
+                .collect()
+        };
+    write_figure(&dir.join("normal_force.svg"), |p| {
+        plot::line_svg(
+            p,
+            "Normal force on each bristle tip",
+            "time (s)",
+            "normal force N (N)",
+            &per_bristle(&|x| x.normal_force_n, false),
+        )
+    })?;
+    write_figure(&dir.join("friction_force.svg"), |p| {
+        plot::line_svg(
+            p,
+            "Friction force on each bristle tip",
+            "time (s)",
+            "friction force F_R (N)",
+            &per_bristle(&|x| x.friction_force_n, false),
+        )
+    })?;
+    write_figure(&dir.join("friction_coefficient.svg"), |p| {
+        plot::line_svg(
+            p,
+            "Friction coefficient F_R / N at each tip (in contact)",
+            "time (s)",
+            "F_R / N",
+            &per_bristle(
+                &|x| {
+                    if x.normal_force_n > 1e-9 {
+                        x.friction_force_n / x.normal_force_n
+                    } else {
+                        f64::NAN
+                    }
+                },
+                false,
+            ),
+        )
+    })?;
+    let mut pos = vec![];
+    for (i, s) in model.segments.iter().enumerate() {
+        pos.push(Series {
+            label: format!("{} x", s.name),
+            points: run
+                .samples
+                .iter()
+                .map(|x| (x.t_s, x.segments[i][0] * 1e3))
+                .collect(),
+            color: RGBColor(20, 20, 20),
+            dashed: i > 0,
+        });
+    }
+    let mut tips = per_bristle(&|x| x.tip_x_m * 1e3, true);
+    for s in &mut tips {
+        s.label = format!("{} tip x", s.label);
+    }
+    pos.extend(tips);
+    write_figure(&dir.join("positions.svg"), |p| {
+        plot::line_svg(p, "Body and bristle-tip x", "time (s)", "x (mm)", &pos)
+    })?;
+    {
+        let ys: Vec<Series> = model
+            .segments
+            .iter()
+            .enumerate()
+            .map(|(i, s)| Series {
+                label: format!("{} y", s.name),
+                points: run
+                    .samples
+                    .iter()
+                    .map(|x| (x.t_s, x.segments[i][1] * 1e3))
+                    .collect(),
+                color: PALETTE[i % PALETTE.len()],
+                dashed: false,
+            })
+            .collect();
+        write_figure(&dir.join("body_height.svg"), |p| {
+            plot::line_svg(p, "Body height", "time (s)", "y (mm)", &ys)
+        })?;
+    }
+    // strip of bristle shapes at evenly spaced times (paper figure 12a)
+    let n_frames = 8usize.min(run.samples.len().max(1));
+    let mut shapes = Vec::new();
+    if !run.samples.is_empty() {
+        for k in 0..n_frames {
+            let idx = if n_frames == 1 {
+                0
+            } else {
+                k * (run.samples.len() - 1) / (n_frames - 1)
+            };
+            let s = &run.samples[idx];
+            if let Some(y) = run_states(run, idx) {
+                for (b, pts) in model.bristle_shapes(s.t_s, y).iter().enumerate() {
+                    shapes.push((
+                        format!("t = {:.2} s {}", s.t_s, built.bristle_names[b]),
+                        pts.iter()
+                            .map(|p| (p[0] * 1e3, p[1] * 1e3))
+                            .collect::<Vec<_>>(),
+                    ));
+                }
+            }
+        }
+    }
+    let ground = sc.walls.lower_mm.eval(0.0).value;
+    write_figure(&dir.join("shapes.svg"), |p| {
+        plot::shapes_svg(p, "Bristle shapes at evenly spaced times", &shapes, ground)
+    })?;
+    Ok(())
+}
+
+fn run_states(run: &Run, idx: usize) -> Option<&[f64]> {
+    run.states.get(idx).map(|v| v.as_slice())
+}
+
+/// `foxtail simulate`.
+pub fn simulate_cmd(file: &Path, out: &Path, sets: &[String]) -> anyhow::Result<()> {
+    let (sc, resolved) = load_scenario(file, sets)?;
+    let built = resolve(&sc)?;
+    let y0 = initial_state(&built.model, &built.q0);
+    let total = sc.simulation.duration_s;
+    let bar = ProgressBar::new(1000);
+    bar.set_style(
+        ProgressStyle::with_template("simulate [{bar:40}] {msg} ({elapsed} elapsed)")
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    let mut last = 0u64;
+    let run = simulate(&built.model, &y0, &sc.simulation, |t| {
+        let pos = ((t / total) * 1000.0) as u64;
+        if pos > last {
+            last = pos;
+            bar.set_position(pos);
+            bar.set_message(format!("t = {t:.3} / {total} s"));
+        }
+    });
+    bar.finish_and_clear();
+    write_outputs(&sc, &built, &resolved, &run, out)?;
+    eprintln!(
+        "simulate {}: {:.3} s simulated in {:.2} s wall ({} steps, {} rejected, {} rhs, {} jacobians, {} LU); ended: {}; wrote {}/",
+        file.display(),
+        run.report.t_end_s,
+        run.report.wall_time_s,
+        run.report.steps,
+        run.report.rejected_steps,
+        run.report.rhs_evals,
+        run.report.jacobian_evals,
+        run.report.lu_factorizations,
+        run.report.ended,
+        out.display()
+    );
+    if let Some(e) = &run.error {
+        anyhow::bail!(
+            "{e} (the samples computed so far are in {}/)",
+            out.display()
+        );
+    }
+    Ok(())
+}
