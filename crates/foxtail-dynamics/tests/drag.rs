@@ -34,3 +34,72 @@ fn backward_drag_13_9_slides_unbuckled_at_the_static_normal_force() {
         "dynamic {n_dyn} vs static {n_static}"
     );
 }
+
+#[test]
+fn backward_drag_at_reference_height_slides_buckled_at_the_static_normal_force() {
+    let sc = load("backward-drag-reference.json");
+    let (built, y0, setup, h) = prepare(&sc);
+    let run = simulate(&built.model, &y0, &sc.simulation, |_| {});
+    assert!(run.error.is_none(), "{:?}", run.error);
+    assert_eq!(run.report.ended, "steady_slide");
+    let last = run.samples.last().unwrap();
+    let n_dyn = last.tips[0].normal_force_n;
+    let st = foxtail_statics::StaticsSettings::default();
+    let mut ws = foxtail_statics::NewtonWorkspace::default();
+    let fr = foxtail_statics::force_ratio_at_height(
+        &setup,
+        foxtail_statics::Ground::Penalty,
+        h,
+        None,
+        &st,
+        &mut ws,
+    )
+    .unwrap();
+    assert_eq!(fr.backward.branch(), foxtail_statics::Branch::Buckled);
+    let n_static = fr.backward.normal_force_n();
+    assert!(
+        ((n_dyn - n_static) / n_static).abs() < 0.01,
+        "dynamic {n_dyn} vs static {n_static}"
+    );
+    // the tip ends ahead of the root (folded over), as in the static buckled shape
+    let body_x = last.segments[0][0];
+    assert!(last.tips[0].tip_x_m > body_x);
+    // figure 12: the tip stays put until the bristle has folded over
+    let slip = run
+        .samples
+        .iter()
+        .find(|s| (s.tips[0].tip_x_m - run.samples[0].tips[0].tip_x_m).abs() > 0.1e-3)
+        .unwrap();
+    assert!(slip.t_s > 2.0, "tip started moving at {} s", slip.t_s);
+}
+
+#[test]
+fn forward_drag_slides_at_the_static_forward_normal_force() {
+    let mut sc = load("backward-drag-13.9.json");
+    sc.root.x = foxtail_dynamics::scenario::LinearDof::PrescribedMm(
+        foxtail_dynamics::profile::Profile::Linear {
+            value: 0.0,
+            rate: 2.0,
+        },
+    );
+    let (built, y0, setup, h) = prepare(&sc);
+    let run = simulate(&built.model, &y0, &sc.simulation, |_| {});
+    assert!(run.error.is_none(), "{:?}", run.error);
+    let n_dyn = run.samples.last().unwrap().tips[0].normal_force_n;
+    let st = foxtail_statics::StaticsSettings::default();
+    let mut ws = foxtail_statics::NewtonWorkspace::default();
+    let fr = foxtail_statics::force_ratio_at_height(
+        &setup,
+        foxtail_statics::Ground::Penalty,
+        h,
+        None,
+        &st,
+        &mut ws,
+    )
+    .unwrap();
+    let n_static = fr.forward.normal_force_n();
+    assert!(
+        ((n_dyn - n_static) / n_static).abs() < 0.01,
+        "dynamic {n_dyn} vs static {n_static}"
+    );
+}

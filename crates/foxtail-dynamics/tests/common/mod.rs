@@ -69,3 +69,16 @@ pub fn prepare(sc: &Scenario) -> (Built, Vec<f64>, BristleSetup, f64) {
     let y0 = initial_state(&built.model, &built.q0);
     (built, y0, setup, h)
 }
+
+/// A scenario from a JSON value (tests build small ones inline).
+pub fn scenario(v: serde_json::Value) -> Scenario {
+    serde_json::from_value(v).unwrap()
+}
+
+/// Table 1 material and contact as JSON, with overrides.
+pub fn table1_parts(damping_ratio: f64, mu_k: f64) -> (serde_json::Value, serde_json::Value) {
+    (
+        serde_json::json!({"name": "PLA", "density_kg_m3": 1240.0, "youngs_modulus_mpa": 3500.0, "damping_ratio": damping_ratio}),
+        serde_json::json!({"ground_stiffness_n_per_m": 1.0e4, "ground_damping_n_s_per_m": 75.0, "mu_k": mu_k, "characteristic_velocity_mm_s": 0.001}),
+    )
+}

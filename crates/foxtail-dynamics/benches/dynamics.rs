@@ -1,0 +1,324 @@
+#![allow(missing_docs)] // criterion_group! generates undocumented functions
+//! Speed targets of the dynamics crate (issue): on the paper's basic robot
+//! (configs/scenarios/robot-basic.json, 16 bristles x 5 links, 166 states) one
+//! right-hand-side evaluation under 5 us and one dense finite-difference Jacobian
+//! under 100 us; the 4 s backward drag of the reference bristle
+//! (backward-drag-reference.json, no early stop) under 0.3 s wall; one 2 s force
+//! cycle of the basic robot under 2 s wall. One 2 s cycle took about 37 s here, so
+//! the last target runs only the first [`ROBOT_SIMULATED_S`] s of the cycle
+//! (`robot_basic_0.5s`).
+//!
+//! The right-hand side and the Jacobian are timed at the basic robot's state at
+//! t = 0.25 s of that run (all tips in contact, velocities nonzero); the setup
+//! integrates it once and reports the work counters, the final body pose and the
+//! pipe check on stderr.
+
+use std::hint::black_box;
+use std::sync::OnceLock;
+use std::time::Duration;
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use foxtail_dynamics::radau::OdeSystem;
+use foxtail_dynamics::scenario::{Built, LinearDof, Scenario};
+use foxtail_dynamics::sim::{initial_state, simulate, RobotOde, Run};
+use foxtail_model::config::{BristleConfig, BristleSetupConfig, EnvironmentConfig};
+use foxtail_model::BristleSetup;
+use foxtail_statics::{reference_height_m, Ground, NewtonWorkspace, StaticsSettings};
+
+fn load(name: &str) -> Scenario {
+    let path = format!(
+        "{}/../../configs/scenarios/{name}",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
+    Scenario::from_json(&text).unwrap_or_else(|e| panic!("{name}: {e}"))
+}
+
+/// The statics setup of bristle `b` of a scenario (as tests/common/mod.rs).
+fn setup_of(sc: &Scenario, b: usize) -> BristleSetup {
+    let bc = &sc.bristles[b];
+    BristleSetupConfig {
+        description: String::new(),
+        bristle: BristleConfig {
+            length_mm: bc.length_mm,
+            width_mm: bc.width_mm,
+            thickness_mm: bc.thickness_mm,
+            theta_ref_deg: bc.theta_ref_deg,
+            n_links: bc.n_links,
+            stiffness_ratio: 1.0,
+        },
+        material: sc.material.clone(),
+        contact: sc.contact.clone(),
+        environment: EnvironmentConfig {
+            gravity_m_s2: sc.gravity_m_s2,
+            ground_height_mm: 0.0,
+        },
+    }
+    .resolve()
+    .unwrap()
+}
+
+/// Build a single-body scenario whose y is held, with static-neutral bristles
+/// (as tests/common/mod.rs): the model and its initial free state.
+fn prepare(sc: &Scenario) -> (Built, Vec<f64>) {
+    let setup = setup_of(sc, 0);
+    let st = StaticsSettings::default();
+    let mut ws = NewtonWorkspace::default();
+    let hold = match &sc.root.y {
+        LinearDof::HoldAtReference { fy_n } => {
+            Some(reference_height_m(&setup, Ground::Penalty, -fy_n, &st, &mut ws).unwrap())
+        }
+        _ => None,
+    };
+    let mut built = sc.build(hold).unwrap();
+    let h = built.q0[1];
+    for &b in &built.needs_static_neutral.clone() {
+        let s = setup_of(sc, b);
+        let eq = foxtail_statics::force_ratio::neutral_equilibrium(
+            &s,
+            Ground::Penalty,
+            h,
+            None,
+            &st,
+            &mut ws,
+        )
+        .unwrap();
+        let off = built.model.bristles[b].offset;
+        built.q0[off..off + eq.angles_rad.len()].copy_from_slice(&eq.angles_rad);
+    }
+    let y0 = initial_state(&built.model, &built.q0);
+    (built, y0)
+}
+
+/// Simulated time of the basic-robot run benchmark, s (the scenario's cycle is 2 s).
+const ROBOT_SIMULATED_S: f64 = 0.5;
+
+/// The basic robot, built, with one reference run of [`ROBOT_SIMULATED_S`].
+struct Robot {
+    /// The scenario, `simulation.duration_s` set to [`ROBOT_SIMULATED_S`].
+    sc: Scenario,
+    built: Built,
+    y0: Vec<f64>,
+    run: Run,
+}
+
+fn robot() -> &'static Robot {
+    static ROBOT: OnceLock<Robot> = OnceLock::new();
+    ROBOT.get_or_init(|| {
+        let mut sc = load("robot-basic.json");
+        let built = sc
+            .build(None)
+            .unwrap_or_else(|e| panic!("robot-basic.json does not build: {e}"));
+        assert!(
+            built.needs_static_neutral.is_empty(),
+            "robot-basic.json must not need the statics crate"
+        );
+        sc.simulation.duration_s = ROBOT_SIMULATED_S;
+        let y0 = initial_state(&built.model, &built.q0);
+        let run = simulate(&built.model, &y0, &sc.simulation, |_| {});
+        if let Some(e) = &run.error {
+            panic!("robot-basic.json run failed: {e} ({:?})", run.report);
+        }
+        report_robot(&sc, &built, &run);
+        Robot { sc, built, y0, run }
+    })
+}
+
+/// Print the run report, the final body pose and whether everything stayed in the pipe.
+fn report_robot(sc: &Scenario, built: &Built, run: &Run) {
+    let r = &run.report;
+    eprintln!(
+        "robot-basic: steps {} rejected {} rhs evals {} jacobian evals {} LU {} newton {} \
+         min step {:.3e} s, wall {:.3} s, t_end {} s, ended {}",
+        r.steps,
+        r.rejected_steps,
+        r.rhs_evals,
+        r.jacobian_evals,
+        r.lu_factorizations,
+        r.newton_iterations,
+        r.min_step_s,
+        r.wall_time_s,
+        r.t_end_s,
+        r.ended
+    );
+    let upper = 34e-3;
+    let half_h = sc.segments[0].height_mm * 0.5e-3;
+    let (mut y_min, mut y_max) = (f64::INFINITY, f64::NEG_INFINITY);
+    let (mut tip_min, mut tip_max) = (f64::INFINITY, f64::NEG_INFINITY);
+    let (mut x_min, mut x_max) = (f64::INFINITY, f64::NEG_INFINITY);
+    for s in &run.samples {
+        let [x, y, _] = s.segments[0];
+        x_min = x_min.min(x);
+        x_max = x_max.max(x);
+        y_min = y_min.min(y);
+        y_max = y_max.max(y);
+        for tp in &s.tips {
+            tip_min = tip_min.min(tp.tip_y_m);
+            tip_max = tip_max.max(tp.tip_y_m);
+        }
+    }
+    let last = run.samples.last().expect("samples");
+    let [x, y, psi] = last.segments[0];
+    let in_contact = last.tips.iter().filter(|t| t.normal_force_n > 0.0).count();
+    let sum = |side: &str| -> f64 {
+        last.tips
+            .iter()
+            .zip(&sc.bristles)
+            .filter(|(_, b)| b.side == side)
+            .map(|(t, _)| t.normal_force_n)
+            .sum()
+    };
+    eprintln!(
+        "robot-basic: at t = {} s normal force on the lower tips {:.4} N, upper {:.4} N, \
+         friction sum {:.4} N",
+        last.t_s,
+        sum("lower"),
+        sum("upper"),
+        last.tips.iter().map(|t| t.friction_force_n).sum::<f64>()
+    );
+    eprintln!(
+        "robot-basic: final body x {:.4} mm, y {:.4} mm, rotation {:.4} deg; body x range \
+         [{:.4}, {:.4}] mm, y range [{:.4}, {:.4}] mm; tip y range [{:.4}, {:.4}] mm; \
+         {in_contact}/{} tips in contact at the end",
+        x * 1e3,
+        y * 1e3,
+        psi.to_degrees(),
+        x_min * 1e3,
+        x_max * 1e3,
+        y_min * 1e3,
+        y_max * 1e3,
+        tip_min * 1e3,
+        tip_max * 1e3,
+        last.tips.len()
+    );
+    let body_inside = y_min - half_h > 0.0 && y_max + half_h < upper;
+    let tips_inside = tip_min > -0.5e-3 && tip_max < upper + 0.5e-3;
+    eprintln!(
+        "robot-basic: body inside the pipe: {body_inside}; tips within 0.5 mm of the walls: \
+         {tips_inside}; {} free coordinates, {} states",
+        built.model.n_free(),
+        built.model.n_free() * 2
+    );
+}
+
+/// The contact state the per-evaluation benchmarks use: the robot at t = 0.25 s.
+fn contact_state(rb: &Robot) -> (f64, Vec<f64>) {
+    let dt = rb.sc.simulation.sample_interval_s;
+    let i = ((0.25 / dt).round() as usize).min(rb.run.states.len() - 1);
+    let t = rb.run.samples[i].t_s;
+    let y = rb.run.states[i].clone();
+    let mut ode = RobotOde::new(&rb.built.model);
+    let tips = ode.tips_at(t, &y);
+    let n = tips.iter().filter(|tp| tp.normal_force_n > 0.0).count();
+    eprintln!(
+        "benchmark state: t = {t} s, {n}/{} tips in contact, |velocity| max {:.3e}",
+        tips.len(),
+        y[y.len() / 2..].iter().fold(0.0f64, |m, v| m.max(v.abs()))
+    );
+    assert!(n > 0, "no tip in contact at the benchmark state");
+    (t, y)
+}
+
+/// Forward-difference Jacobian with the increments of radau.rs
+/// (sqrt(eps max(1e-5, |y_j|))); `fx` holds f(t, y). Row-major into `jac`.
+fn fd_jacobian<S: OdeSystem>(
+    sys: &mut S,
+    t: f64,
+    y: &[f64],
+    fx: &[f64],
+    ytmp: &mut [f64],
+    ftmp: &mut [f64],
+    jac: &mut [f64],
+) {
+    let n = y.len();
+    ytmp.copy_from_slice(y);
+    for j in 0..n {
+        let ysafe = y[j];
+        let delt = (f64::EPSILON * ysafe.abs().max(1e-5)).sqrt();
+        ytmp[j] = ysafe + delt;
+        sys.rhs(t, ytmp, ftmp);
+        for i in 0..n {
+            jac[i * n + j] = (ftmp[i] - fx[i]) / delt;
+        }
+        ytmp[j] = ysafe;
+    }
+}
+
+fn evaluations(c: &mut Criterion) {
+    let rb = robot();
+    let (t, y) = contact_state(rb);
+    let n = y.len();
+    let mut ode = RobotOde::new(&rb.built.model);
+    let mut dy = vec![0.0; n];
+    c.bench_function("rhs_robot_16x5", |b| {
+        b.iter(|| {
+            OdeSystem::rhs(&mut ode, black_box(t), black_box(&y), &mut dy);
+            black_box(&dy);
+        })
+    });
+    assert!(!ode.singular, "singular mass matrix at the benchmark state");
+
+    let mut fx = vec![0.0; n];
+    ode.rhs(t, &y, &mut fx);
+    let mut ytmp = vec![0.0; n];
+    let mut ftmp = vec![0.0; n];
+    let mut jac = vec![0.0; n * n];
+    c.bench_function("jacobian_robot_16x5", |b| {
+        b.iter(|| {
+            fd_jacobian(
+                &mut ode,
+                black_box(t),
+                black_box(&y),
+                &fx,
+                &mut ytmp,
+                &mut ftmp,
+                &mut jac,
+            );
+            black_box(&jac);
+        })
+    });
+    assert!(
+        jac.iter().all(|v| v.is_finite()),
+        "non-finite Jacobian entry"
+    );
+}
+
+fn runs(c: &mut Criterion) {
+    let mut sc = load("backward-drag-reference.json");
+    sc.simulation.duration_s = 4.0;
+    sc.simulation.stop_on_steady_slide = None;
+    let (built, y0) = prepare(&sc);
+    let check = simulate(&built.model, &y0, &sc.simulation, |_| {});
+    assert!(check.error.is_none(), "{:?}", check.error);
+    eprintln!("backward-drag-reference 4 s: {:?}", check.report);
+    c.bench_function("backward_drag_reference_4s", |b| {
+        b.iter(|| {
+            black_box(simulate(
+                &built.model,
+                black_box(&y0),
+                &sc.simulation,
+                |_| {},
+            ))
+        })
+    });
+
+    let rb = robot();
+    c.bench_function("robot_basic_0.5s", |b| {
+        b.iter(|| {
+            black_box(simulate(
+                &rb.built.model,
+                black_box(&rb.y0),
+                &rb.sc.simulation,
+                |_| {},
+            ))
+        })
+    });
+}
+
+criterion_group!(fast, evaluations);
+criterion_group! {
+    name = slow;
+    config = Criterion::default().sample_size(10).measurement_time(Duration::from_secs(20));
+    targets = runs
+}
+criterion_main!(fast, slow);
