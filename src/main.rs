@@ -116,6 +116,24 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
     },
+    /// Run a scenario over values of one field (--param KEY --values a,b,c) or over a
+    /// list of scenario files, in parallel; net displacement and press depth per run.
+    SimulateSweep {
+        /// Scenario file(s).
+        files: Vec<PathBuf>,
+        /// Dotted scenario field to sweep, e.g. root.y.force_n.pulse.peak.
+        #[arg(long, value_name = "KEY")]
+        param: Option<String>,
+        /// Comma-separated values for --param.
+        #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+        values: Vec<f64>,
+        /// Override scenario fields for every run (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+        /// Output directory.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+    },
     /// 2-D force-ratio heatmap over two parameters, computed in parallel.
     FrMap {
         #[command(flatten)]
@@ -172,6 +190,13 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             json,
         } => statics_cmd::fr_map(&common, &height, &x, &y, &out, serial, json),
         Command::Simulate { file, out, sets } => dynamics_cmd::simulate_cmd(&file, &out, &sets),
+        Command::SimulateSweep {
+            files,
+            param,
+            values,
+            sets,
+            out,
+        } => dynamics_cmd::simulate_sweep_cmd(&files, param.as_deref(), &values, &sets, &out),
     }
 }
 

@@ -4,14 +4,13 @@
 //! right-hand-side evaluation under 5 us and one dense finite-difference Jacobian
 //! under 100 us; the 4 s backward drag of the reference bristle
 //! (backward-drag-reference.json, no early stop) under 0.3 s wall; one 2 s force
-//! cycle of the basic robot under 2 s wall. One 2 s cycle took about 37 s here, so
-//! the last target runs only the first [`ROBOT_SIMULATED_S`] s of the cycle
-//! (`robot_basic_0.5s`).
+//! cycle of the basic robot (the whole robot-basic.json run) under 2 s wall.
 //!
 //! The right-hand side and the Jacobian are timed at the basic robot's state at
-//! t = 0.25 s of that run (all tips in contact, velocities nonzero); the setup
-//! integrates it once and reports the work counters, the final body pose and the
-//! pipe check on stderr.
+//! t = 1 s of its own run (all tips in contact, velocities nonzero); the setup
+//! integrates that run once and reports the work counters, the final body pose and
+//! the pipe check on stderr. The Jacobian is the integrator's own finite-difference
+//! scheme (radau.rs has no public helper for it), copied here.
 
 use std::hint::black_box;
 use std::sync::OnceLock;
@@ -90,12 +89,8 @@ fn prepare(sc: &Scenario) -> (Built, Vec<f64>) {
     (built, y0)
 }
 
-/// Simulated time of the basic-robot run benchmark, s (the scenario's cycle is 2 s).
-const ROBOT_SIMULATED_S: f64 = 0.5;
-
-/// The basic robot, built, with one reference run of [`ROBOT_SIMULATED_S`].
+/// The basic robot, built, with one reference run.
 struct Robot {
-    /// The scenario, `simulation.duration_s` set to [`ROBOT_SIMULATED_S`].
     sc: Scenario,
     built: Built,
     y0: Vec<f64>,
@@ -105,7 +100,7 @@ struct Robot {
 fn robot() -> &'static Robot {
     static ROBOT: OnceLock<Robot> = OnceLock::new();
     ROBOT.get_or_init(|| {
-        let mut sc = load("robot-basic.json");
+        let sc = load("robot-basic.json");
         let built = sc
             .build(None)
             .unwrap_or_else(|e| panic!("robot-basic.json does not build: {e}"));
@@ -113,7 +108,6 @@ fn robot() -> &'static Robot {
             built.needs_static_neutral.is_empty(),
             "robot-basic.json must not need the statics crate"
         );
-        sc.simulation.duration_s = ROBOT_SIMULATED_S;
         let y0 = initial_state(&built.model, &built.q0);
         let run = simulate(&built.model, &y0, &sc.simulation, |_| {});
         if let Some(e) = &run.error {
@@ -201,10 +195,10 @@ fn report_robot(sc: &Scenario, built: &Built, run: &Run) {
     );
 }
 
-/// The contact state the per-evaluation benchmarks use: the robot at t = 0.25 s.
+/// The contact state the per-evaluation benchmarks use: the robot at t = 1 s.
 fn contact_state(rb: &Robot) -> (f64, Vec<f64>) {
     let dt = rb.sc.simulation.sample_interval_s;
-    let i = ((0.25 / dt).round() as usize).min(rb.run.states.len() - 1);
+    let i = ((1.0 / dt).round() as usize).min(rb.run.states.len() - 1);
     let t = rb.run.samples[i].t_s;
     let y = rb.run.states[i].clone();
     let mut ode = RobotOde::new(&rb.built.model);
@@ -303,7 +297,7 @@ fn runs(c: &mut Criterion) {
     });
 
     let rb = robot();
-    c.bench_function("robot_basic_0.5s", |b| {
+    c.bench_function("robot_basic_one_cycle", |b| {
         b.iter(|| {
             black_box(simulate(
                 &rb.built.model,
@@ -318,7 +312,7 @@ fn runs(c: &mut Criterion) {
 criterion_group!(fast, evaluations);
 criterion_group! {
     name = slow;
-    config = Criterion::default().sample_size(10).measurement_time(Duration::from_secs(20));
+    config = Criterion::default().sample_size(10).measurement_time(Duration::from_secs(10));
     targets = runs
 }
 criterion_main!(fast, slow);

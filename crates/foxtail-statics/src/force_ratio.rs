@@ -179,20 +179,35 @@ pub fn equilibrium_report(
 ) -> Result<EquilibriumReport, StaticsError> {
     let fr = force_ratio_at_height(setup, ground, body_height_m, None, settings, ws)?;
     let mut branches = Vec::new();
+    // Branch-search starts converge within a few iterations or not at all; a tight
+    // cap keeps failing starts cheap.
+    let mut search = settings.newton;
+    search.max_iterations = search.max_iterations.min(25);
+    search.give_up_after = Some(10);
+    search.max_backtracks = 16;
     for case in LoadCase::ALL {
-        let mut extra: Vec<&[f64]> = vec![&fr.neutral.angles_rad];
-        for p in [&fr.forward, &fr.backward] {
-            if let Some(e) = &p.equilibrium {
-                extra.push(&e.angles_rad);
-            }
-        }
+        // the state this case's own path reached is a known equilibrium of the case
+        let own = match case {
+            LoadCase::Neutral => Some(&fr.neutral),
+            LoadCase::Forward => fr
+                .forward
+                .equilibrium
+                .as_ref()
+                .filter(|_| fr.forward.status == PathStatus::Slid),
+            LoadCase::Backward => fr
+                .backward
+                .equilibrium
+                .as_ref()
+                .filter(|_| fr.backward.status == PathStatus::Slid),
+        };
+        let extra: Vec<&[f64]> = own.iter().map(|e| e.angles_rad.as_slice()).collect();
         branches.extend(branch_search(
             setup,
             ground,
             body_height_m,
             case,
             &extra,
-            &settings.newton,
+            &search,
             settings.distinct_tolerance_rad,
             ws,
         ));

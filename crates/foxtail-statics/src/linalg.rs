@@ -3,7 +3,7 @@
 //! The systems solved here have n + 0..2 unknowns (n = link count, 1 to ~40). For
 //! such sizes faer's LU spends most of its time in allocation and dispatch: measured
 //! with `cargo bench -p foxtail-statics -- lu` on this machine, a 12 x 12 solve takes
-//! about 0.4 us hand-written against several us through faer (see the bench
+//! about 0.5 us hand-written against 1.8 us through faer (see the bench
 //! `lu_faer_vs_small`). The hot loops therefore use [`SmallLu`], an in-place
 //! partial-pivoting LU over reusable buffers; faer is used where it earns its keep
 //! (eigenvalues for the stability verdicts, and the cross-check in the tests).
@@ -61,12 +61,15 @@ impl SmallLu {
                 self.sign = -self.sign;
             }
             let inv = 1.0 / lu[k * n + k];
-            for i in (k + 1)..n {
-                let f = lu[i * n + k] * inv;
-                lu[i * n + k] = f;
+            // row updates over slices (no bounds checks in the inner loop)
+            let (top, bottom) = lu.split_at_mut((k + 1) * n);
+            let pivot_row = &top[k * n + k + 1..k * n + n];
+            for row in bottom.chunks_exact_mut(n) {
+                let f = row[k] * inv;
+                row[k] = f;
                 if f != 0.0 {
-                    for j in (k + 1)..n {
-                        lu[i * n + j] -= f * lu[k * n + j];
+                    for (x, p) in row[k + 1..].iter_mut().zip(pivot_row) {
+                        *x -= f * p;
                     }
                 }
             }
@@ -81,18 +84,14 @@ impl SmallLu {
         work.extend(self.piv.iter().map(|&p| b[p]));
         let lu = &self.lu;
         for i in 0..n {
-            let mut s = work[i];
-            for j in 0..i {
-                s -= lu[i * n + j] * work[j];
-            }
-            work[i] = s;
+            let row = &lu[i * n..i * n + i];
+            let s: f64 = row.iter().zip(&work[..i]).map(|(a, b)| a * b).sum();
+            work[i] -= s;
         }
         for i in (0..n).rev() {
-            let mut s = work[i];
-            for j in (i + 1)..n {
-                s -= lu[i * n + j] * work[j];
-            }
-            work[i] = s / lu[i * n + i];
+            let row = &lu[i * n + i + 1..(i + 1) * n];
+            let s: f64 = row.iter().zip(&work[i + 1..n]).map(|(a, b)| a * b).sum();
+            work[i] = (work[i] - s) / lu[i * n + i];
         }
         b[..n].copy_from_slice(&work[..n]);
     }

@@ -18,6 +18,11 @@ pub struct NewtonSettings {
     pub max_iterations: usize,
     /// Largest change of any link angle in one step, rad. Default 0.5.
     pub max_step_rad: f64,
+    /// Give up after this many iterations unless the residual has fallen a
+    /// hundredfold (for branch searches from rough start shapes). Default None.
+    pub give_up_after: Option<usize>,
+    /// Step halvings tried by the line search before the iteration stops. Default 30.
+    pub max_backtracks: usize,
 }
 
 impl Default for NewtonSettings {
@@ -26,6 +31,8 @@ impl Default for NewtonSettings {
             tolerance: 1e-10,
             max_iterations: 50,
             max_step_rad: 0.5,
+            give_up_after: None,
+            max_backtracks: 30,
         }
     }
 }
@@ -92,12 +99,17 @@ pub fn newton_solve(
     ws.r_trial.resize(dim, 0.0);
     let mut tip = sys.evaluate(z, &mut ws.r, Some(&mut ws.jac), &mut ws.trig);
     let (mut phi, mut res) = merit(sys, &ws.r);
+    let initial_res = res;
     let mut iterations = 0;
     let mut det_sign;
     loop {
         let factored = ws.lu.factor(&ws.jac, dim).is_ok();
         det_sign = if factored { ws.lu.det_sign() } else { 0.0 };
         if res <= settings.tolerance || iterations >= settings.max_iterations || !factored {
+            break;
+        }
+        // A start that has not cut its residual a hundredfold by then is wandering.
+        if settings.give_up_after == Some(iterations) && res > 1e-2 * initial_res {
             break;
         }
         iterations += 1;
@@ -115,7 +127,7 @@ pub fn newton_solve(
             1.0
         };
         let mut accepted = false;
-        for _ in 0..30 {
+        for _ in 0..settings.max_backtracks {
             for i in 0..dim {
                 ws.trial[i] = z[i] + alpha * ws.dz[i];
             }
