@@ -244,3 +244,121 @@ fn bad_input_names_the_field_and_exits_2() {
         "NAME:FROM:TO:STEPS",
     );
 }
+
+#[test]
+fn simulate_writes_the_time_series_summary_and_figures() {
+    let dir = tempdir("sim");
+    let out = foxtail(&[
+        "simulate",
+        "configs/scenarios/backward-drag-13.9.json",
+        "--out",
+        dir.to_str().unwrap(),
+        "--set",
+        "simulation.duration_s=0.3",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for f in [
+        "timeseries.csv",
+        "summary.json",
+        "normal_force.svg",
+        "friction_force.svg",
+        "friction_coefficient.svg",
+        "positions.svg",
+        "shapes.svg",
+    ] {
+        assert!(
+            std::fs::metadata(dir.join(f))
+                .map(|m| m.len() > 100)
+                .unwrap_or(false),
+            "{f}"
+        );
+    }
+    let v: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
+    // the body is dragged backward at 2 mm/s for 0.3 s
+    let dx = v["net_displacement_m"]["body"].as_f64().unwrap();
+    assert!((dx + 0.6e-3).abs() < 1e-9, "{dx}");
+    for key in [
+        "steps",
+        "rejected_steps",
+        "rhs_evals",
+        "jacobian_evals",
+        "lu_factorizations",
+        "wall_time_s",
+    ] {
+        assert!(v["report"].get(key).is_some(), "report lacks {key}");
+    }
+    let f = &v["final"][0];
+    for key in ["normal_force_n", "friction_force_n", "tip_x_m"] {
+        assert!(f.get(key).is_some(), "final lacks {key}");
+    }
+    assert_eq!(v["config"]["simulation"]["duration_s"], 0.3);
+    let csv = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
+    assert!(csv.starts_with("t_s,body_x_mm,body_y_mm,body_angle_deg,bristle_normal_n,bristle_friction_n,bristle_tip_x_mm,bristle_tip_y_mm"));
+    assert_eq!(csv.lines().count(), 1 + 61);
+}
+
+#[test]
+fn simulate_bad_input_names_the_field_and_exits_2() {
+    let dir = tempdir("simbad");
+    let d = dir.to_str().unwrap();
+    assert_usage_error(
+        &[
+            "simulate",
+            "configs/scenarios/backward-drag-13.9.json",
+            "--out",
+            d,
+            "--set",
+            "bristles.0.length_mm=-1",
+        ],
+        "bristles[0].length_mm",
+    );
+    assert_usage_error(
+        &[
+            "simulate",
+            "configs/scenarios/backward-drag-13.9.json",
+            "--out",
+            d,
+            "--set",
+            "bristles.0.n_links=0",
+        ],
+        "bristles[0].n_links",
+    );
+    assert_usage_error(
+        &[
+            "simulate",
+            "configs/scenarios/backward-drag-13.9.json",
+            "--out",
+            d,
+            "--set",
+            "contact.mu_k=-0.2",
+        ],
+        "contact.mu_k",
+    );
+    assert_usage_error(
+        &[
+            "simulate",
+            "configs/scenarios/backward-drag-13.9.json",
+            "--out",
+            d,
+            "--set",
+            "simulation.bogus=1",
+        ],
+        "bogus",
+    );
+    assert_usage_error(
+        &[
+            "simulate",
+            "configs/scenarios/backward-drag-13.9.json",
+            "--out",
+            d,
+            "--set",
+            "simulation.duration_s=0",
+        ],
+        "simulation.duration_s",
+    );
+}
