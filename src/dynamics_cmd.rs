@@ -7,7 +7,6 @@ use std::path::Path;
 use anyhow::Context;
 use foxtail_dynamics::scenario::{Built, LinearDof, Scenario};
 use foxtail_dynamics::sim::{initial_state, simulate, Run};
-use foxtail_model::config::{BristleConfig, BristleSetupConfig, EnvironmentConfig};
 use foxtail_model::BristleSetup;
 use foxtail_statics::force_ratio::neutral_equilibrium;
 use foxtail_statics::{reference_height_m, Ground, NewtonWorkspace, StaticsSettings};
@@ -80,27 +79,9 @@ fn set_path(root: &mut Value, key: &str, raw: &str) -> Result<(), UsageError> {
 
 /// The statics setup of bristle `b` (for static initial states).
 fn setup_of(sc: &Scenario, b: usize) -> anyhow::Result<BristleSetup> {
-    let bc = &sc.bristles[b];
-    let ground = sc.walls.lower_mm.eval(0.0).value;
-    BristleSetupConfig {
-        description: String::new(),
-        bristle: BristleConfig {
-            length_mm: bc.length_mm,
-            width_mm: bc.width_mm,
-            thickness_mm: bc.thickness_mm,
-            theta_ref_deg: bc.theta_ref_deg,
-            n_links: bc.n_links,
-            stiffness_ratio: 1.0,
-        },
-        material: sc.material.clone(),
-        contact: sc.contact.clone(),
-        environment: EnvironmentConfig {
-            gravity_m_s2: sc.gravity_m_s2,
-            ground_height_mm: ground,
-        },
-    }
-    .resolve()
-    .map_err(|e| UsageError(format!("bristles[{b}]: {e}")).into())
+    sc.bristle_setup_config(b)
+        .resolve()
+        .map_err(|e| UsageError(format!("bristles[{b}]: {e}")).into())
 }
 
 /// Build the model, resolving `hold_at_reference` and `static_neutral` with the

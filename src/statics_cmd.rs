@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 
 use foxtail_model::config::BristleSetupConfig;
 use foxtail_model::BristleSetup;
+use foxtail_statics::path::PathPoint;
 use foxtail_statics::sweep::{
     force_ratio_map, linspace, sweep_1d, HeightSpec, MapReport, SweepParam, SweepReport,
 };
@@ -25,6 +26,9 @@ const BLUE: RGBColor = RGBColor(31, 119, 180);
 const ORANGE: RGBColor = RGBColor(255, 127, 14);
 const GREEN: RGBColor = RGBColor(44, 160, 44);
 const BLACK: RGBColor = RGBColor(20, 20, 20);
+
+/// A number read off a path point.
+type Quantity = fn(&PathPoint) -> f64;
 
 /// Statics errors that come from the input are usage errors (exit 2).
 fn classify(e: StaticsError) -> anyhow::Error {
@@ -204,26 +208,22 @@ pub fn equilibrium(
         let mut series = Vec::new();
         for (p, color) in [(&fr.forward, BLUE), (&fr.backward, ORANGE)] {
             let dir_name = format!("{:?}", p.direction).to_lowercase();
-            series.push(Series {
-                label: format!("{dir_name}: normal force"),
-                points: p
-                    .trace
-                    .iter()
-                    .map(|t| (t.travel_m * 1e3, t.normal_force_n))
-                    .collect(),
-                color,
-                dashed: false,
-            });
-            series.push(Series {
-                label: format!("{dir_name}: friction force"),
-                points: p
-                    .trace
-                    .iter()
-                    .map(|t| (t.travel_m * 1e3, t.friction_force_n))
-                    .collect(),
-                color,
-                dashed: true,
-            });
+            let quantities: [(&str, Quantity, bool); 2] = [
+                ("normal force", |t| t.normal_force_n, false),
+                ("friction force", |t| t.friction_force_n, true),
+            ];
+            for (what, value, dashed) in quantities {
+                series.push(Series {
+                    label: format!("{dir_name}: {what}"),
+                    points: p
+                        .trace
+                        .iter()
+                        .map(|t| (t.travel_m * 1e3, value(t)))
+                        .collect(),
+                    color,
+                    dashed,
+                });
+            }
         }
         let title = format!(
             "Tip forces as the body slides from the neutral state (height {:.4} mm)",

@@ -18,74 +18,17 @@ use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use foxtail_dynamics::radau::OdeSystem;
-use foxtail_dynamics::scenario::{Built, LinearDof, Scenario};
+use foxtail_dynamics::scenario::{Built, Scenario};
 use foxtail_dynamics::sim::{initial_state, simulate, RobotOde, Run};
-use foxtail_model::config::{BristleConfig, BristleSetupConfig, EnvironmentConfig};
-use foxtail_model::BristleSetup;
-use foxtail_statics::{reference_height_m, Ground, NewtonWorkspace, StaticsSettings};
 
-fn load(name: &str) -> Scenario {
-    let path = format!(
-        "{}/../../configs/scenarios/{name}",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
-    Scenario::from_json(&text).unwrap_or_else(|e| panic!("{name}: {e}"))
-}
+// Scenario loading and the static initial state: the helpers the tests use.
+#[path = "../tests/common/mod.rs"]
+mod common;
+use common::load;
 
-/// The statics setup of bristle `b` of a scenario (as tests/common/mod.rs).
-fn setup_of(sc: &Scenario, b: usize) -> BristleSetup {
-    let bc = &sc.bristles[b];
-    BristleSetupConfig {
-        description: String::new(),
-        bristle: BristleConfig {
-            length_mm: bc.length_mm,
-            width_mm: bc.width_mm,
-            thickness_mm: bc.thickness_mm,
-            theta_ref_deg: bc.theta_ref_deg,
-            n_links: bc.n_links,
-            stiffness_ratio: 1.0,
-        },
-        material: sc.material.clone(),
-        contact: sc.contact.clone(),
-        environment: EnvironmentConfig {
-            gravity_m_s2: sc.gravity_m_s2,
-            ground_height_mm: 0.0,
-        },
-    }
-    .resolve()
-    .unwrap()
-}
-
-/// Build a single-body scenario whose y is held, with static-neutral bristles
-/// (as tests/common/mod.rs): the model and its initial free state.
+/// The model and initial free state of a held-body scenario (see `common::prepare`).
 fn prepare(sc: &Scenario) -> (Built, Vec<f64>) {
-    let setup = setup_of(sc, 0);
-    let st = StaticsSettings::default();
-    let mut ws = NewtonWorkspace::default();
-    let hold = match &sc.root.y {
-        LinearDof::HoldAtReference { fy_n } => {
-            Some(reference_height_m(&setup, Ground::Penalty, -fy_n, &st, &mut ws).unwrap())
-        }
-        _ => None,
-    };
-    let mut built = sc.build(hold).unwrap();
-    let h = built.q0[1];
-    for &b in &built.needs_static_neutral.clone() {
-        let s = setup_of(sc, b);
-        let eq = foxtail_statics::force_ratio::neutral_equilibrium(
-            &s,
-            Ground::Penalty,
-            h,
-            None,
-            &st,
-            &mut ws,
-        )
-        .unwrap();
-        let off = built.model.bristles[b].offset;
-        built.q0[off..off + eq.angles_rad.len()].copy_from_slice(&eq.angles_rad);
-    }
-    let y0 = initial_state(&built.model, &built.q0);
+    let (built, y0, _, _) = common::prepare(sc);
     (built, y0)
 }
 

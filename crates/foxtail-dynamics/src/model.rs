@@ -144,6 +144,8 @@ pub struct Model {
     pub free_of: Vec<Option<usize>>,
     /// q index of each free coordinate.
     pub free_coords: Vec<usize>,
+    /// The free body coordinates (q indices below `n_body()`).
+    pub free_body: Vec<usize>,
 }
 
 /// Per-bristle tip state at one instant.
@@ -192,6 +194,7 @@ pub struct Workspace {
     acc: Vec<[f64; 2]>,
     schur: Vec<f64>,
     rhs_b: Vec<f64>,
+    col: Vec<f64>,
     piv: Vec<usize>,
     jp0: (Vec<f64>, Vec<f64>),
     /// Tip forces of the last evaluation.
@@ -307,6 +310,9 @@ impl Model {
                 self.free_coords.push(i);
             }
         }
+        self.free_body = (0..self.n_body())
+            .filter(|&a| self.free_of[a].is_some())
+            .collect();
     }
 
     /// Wall heights and rates at t: (lower, upper).
@@ -384,8 +390,10 @@ impl Model {
         }
         for (j, joint) in self.joints.iter().enumerate() {
             let qj = 3 + j;
-            let parent = poses[joint.parent].clone();
-            let c = &mut poses[joint.child];
+            // parent < child (checked when the scenario is built), so split borrows
+            let (head, tail) = poses.split_at_mut(joint.child);
+            let parent = &head[joint.parent];
+            let c = &mut tail[0];
             // anchor point on the parent, possibly slid along its x axis
             let mut b = joint.parent_anchor_m;
             if joint.kind == JointKind::Prismatic {
@@ -657,12 +665,12 @@ impl Model {
     /// Block elimination: bristle blocks by Cholesky, Schur complement on free body coordinates.
     fn solve(&self, qdd_p: &[f64], acc: &mut [f64], ws: &mut Workspace) -> bool {
         let nb = self.n_body();
-        let bfree: Vec<usize> = (0..nb).filter(|&a| self.free_of[a].is_some()).collect();
+        let bfree = &self.free_body;
         let nbf = bfree.len();
         // prescribed body accelerations move to the right-hand side
         let mut rhs_b: Vec<f64> = std::mem::take(&mut ws.rhs_b);
         rhs_b.clear();
-        for &a in &bfree {
+        for &a in bfree {
             let mut r = ws.f[a];
             for b in 0..nb {
                 if self.free_of[b].is_none() {
@@ -673,8 +681,8 @@ impl Model {
         }
         let mut schur = std::mem::take(&mut ws.schur);
         schur.clear();
-        for &a in &bfree {
-            for &b in &bfree {
+        for &a in bfree {
+            for &b in bfree {
                 schur.push(ws.mbb[a * nb + b]);
             }
         }
@@ -702,12 +710,13 @@ impl Model {
             let gk = &mut ws.g[k];
             gk.clear();
             gk.resize(n * nbf, 0.0);
-            let mut col = vec![0.0; n];
+            let col = &mut ws.col;
+            col.resize(n, 0.0);
             for (c, &b) in bfree.iter().enumerate() {
                 for j in 0..n {
                     col[j] = mbk[b * n + j];
                 }
-                cholesky_solve(mkk, n, &mut col);
+                cholesky_solve(mkk, n, col);
                 for j in 0..n {
                     gk[j * nbf + c] = col[j];
                 }
@@ -727,10 +736,11 @@ impl Model {
                 }
             }
         }
-        let mut a_b = rhs_b.clone();
-        if nbf > 0 && !lu_solve(&mut schur, nbf, &mut a_b, &mut ws.piv) {
+        // rhs_b becomes the free body accelerations
+        if nbf > 0 && !lu_solve(&mut schur, nbf, &mut rhs_b, &mut ws.piv) {
             return false;
         }
+        let a_b = &rhs_b;
         for (r, &a) in bfree.iter().enumerate() {
             acc[self.free_of[a].unwrap()] = a_b[r];
         }
@@ -751,13 +761,8 @@ impl Model {
 
     /// Kinetic energy 1/2 q_dot^T M q_dot and potential energy (gravity, springs,
     /// contact springs) at (t, y), J. For conservation checks.
-    pub fn energies(&self, t: f64, y: &[f64], ws: &mut Workspace) -> (f64, f64) {
-        let mut q = Vec::new();
-        let mut qd = Vec::new();
-        let mut qdd = Vec::new();
-        self.expand(t, y, &mut q, &mut qd, &mut qdd);
-        let mut poses = Vec::new();
-        self.segment_poses(&q, &qd, &mut poses);
+    pub fn energies(&self, t: f64, y: &[f64]) -> (f64, f64) {
+        let (q, qd, poses) = self.kinematics(t, y);
         let g = self.gravity_m_s2;
         let (lower, upper) = self.walls(t);
         let mut kin = 0.0;
@@ -815,18 +820,12 @@ impl Model {
                 }
             }
         }
-        let _ = ws;
         (kin, pot)
     }
 
     /// Joint positions of every bristle (world frame, m) at state y, time t.
     pub fn bristle_shapes(&self, t: f64, y: &[f64]) -> Vec<Vec<[f64; 2]>> {
-        let mut q = Vec::new();
-        let mut qd = Vec::new();
-        let mut qdd = Vec::new();
-        self.expand(t, y, &mut q, &mut qd, &mut qdd);
-        let mut poses = Vec::new();
-        self.segment_poses(&q, &qd, &mut poses);
+        let (q, _, poses) = self.kinematics(t, y);
         self.bristles
             .iter()
             .map(|br| {
@@ -849,13 +848,21 @@ impl Model {
 
     /// Segment poses (centre x, y, angle) at state y, time t.
     pub fn segment_states(&self, t: f64, y: &[f64]) -> Vec<[f64; 3]> {
-        let mut q = Vec::new();
-        let mut qd = Vec::new();
-        let mut qdd = Vec::new();
+        self.kinematics(t, y)
+            .2
+            .iter()
+            .map(|p| [p.r[0], p.r[1], p.psi])
+            .collect()
+    }
+
+    /// Full q, q_dot and segment poses at (t, y), for the output helpers (allocates;
+    /// the right-hand side uses its workspace instead).
+    fn kinematics(&self, t: f64, y: &[f64]) -> (Vec<f64>, Vec<f64>, Vec<Pose>) {
+        let (mut q, mut qd, mut qdd) = (Vec::new(), Vec::new(), Vec::new());
         self.expand(t, y, &mut q, &mut qd, &mut qdd);
         let mut poses = Vec::new();
         self.segment_poses(&q, &qd, &mut poses);
-        poses.iter().map(|p| [p.r[0], p.r[1], p.psi]).collect()
+        (q, qd, poses)
     }
 }
 

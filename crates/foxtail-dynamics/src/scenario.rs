@@ -3,7 +3,7 @@
 //! paper (mm, degrees, N, s) with the unit in the field name. Unknown fields are
 //! rejected and every value is validated once, at load, with the field named.
 
-use foxtail_model::config::{ContactConfig, MaterialConfig};
+use foxtail_model::config::{BristleSetupConfig, ContactConfig, MaterialConfig};
 use foxtail_model::{BristleGeometry, ContactLaw, LinkageSpring, Material};
 use serde::{Deserialize, Serialize};
 
@@ -387,16 +387,30 @@ impl Scenario {
 
     /// The material and contact law, validated.
     pub fn material_and_contact(&self) -> Result<(Material, ContactLaw), DynamicsError> {
-        let m = &self.material;
-        let material = Material::new(m.density_kg_m3, m.youngs_modulus_mpa * 1e6, m.damping_ratio)?;
-        let c = &self.contact;
-        let contact = ContactLaw::new(
-            c.ground_stiffness_n_per_m,
-            c.ground_damping_n_s_per_m,
-            c.mu_k,
-            c.characteristic_velocity_mm_s * 1e-3,
-        )?;
-        Ok((material, contact))
+        Ok((self.material.resolve()?, self.contact.resolve()?))
+    }
+
+    /// The statics description of bristle `b` on the lower wall's initial height
+    /// (for static initial states and comparisons with `foxtail-statics`).
+    pub fn bristle_setup_config(&self, b: usize) -> BristleSetupConfig {
+        let bc = &self.bristles[b];
+        BristleSetupConfig {
+            description: String::new(),
+            bristle: foxtail_model::config::BristleConfig {
+                length_mm: bc.length_mm,
+                width_mm: bc.width_mm,
+                thickness_mm: bc.thickness_mm,
+                theta_ref_deg: bc.theta_ref_deg,
+                n_links: bc.n_links,
+                stiffness_ratio: 1.0,
+            },
+            material: self.material.clone(),
+            contact: self.contact.clone(),
+            environment: foxtail_model::config::EnvironmentConfig {
+                gravity_m_s2: self.gravity_m_s2,
+                ground_height_mm: self.walls.lower_mm.eval(0.0).value,
+            },
+        }
     }
 
     /// Validate and build the model. `y_hold_m` supplies the height for a
@@ -678,6 +692,7 @@ impl Scenario {
             contact_enabled: sim.contact,
             free_of: Vec::new(),
             free_coords: Vec::new(),
+            free_body: Vec::new(),
         };
         model.index();
         Ok(Built {

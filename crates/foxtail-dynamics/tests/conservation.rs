@@ -22,25 +22,24 @@ fn swinging_chain(damping_ratio: f64, rtol: f64) -> (f64, f64, Vec<f64>) {
     let y0 = initial_state(&built.model, &built.q0);
     let run = simulate(&built.model, &y0, &sc.simulation, |_| {});
     assert!(run.error.is_none(), "{:?}", run.error);
-    let mut ws = Default::default();
     let energies: Vec<f64> = run
         .samples
         .iter()
         .zip(&run.states)
         .map(|(s, y)| {
-            let (k, p) = built.model.energies(s.t_s, y, &mut ws);
+            let (k, p) = built.model.energies(s.t_s, y);
             k + p
         })
         .collect();
     // the energy that moves around: initial potential above the hanging rest
-    let (_, p0) = built.model.energies(0.0, &y0, &mut ws);
+    let (_, p0) = built.model.energies(0.0, &y0);
     let mut rest = built.q0.clone();
     for v in rest.iter_mut().skip(3) {
         *v = 15f64.to_radians();
     }
     let (_, p_rest) = built
         .model
-        .energies(0.0, &initial_state(&built.model, &rest), &mut ws);
+        .energies(0.0, &initial_state(&built.model, &rest));
     (p0, p_rest, energies)
 }
 

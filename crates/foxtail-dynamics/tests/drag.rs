@@ -5,30 +5,43 @@
 mod common;
 
 use common::{load, prepare};
-use foxtail_dynamics::sim::simulate;
+use foxtail_dynamics::scenario::Scenario;
+use foxtail_dynamics::sim::{simulate, Run};
+use foxtail_model::BristleSetup;
+use foxtail_statics::ForceRatioReport;
 
-#[test]
-fn backward_drag_13_9_slides_unbuckled_at_the_static_normal_force() {
-    let sc = load("backward-drag-13.9.json");
-    let (built, y0, setup, h) = prepare(&sc);
+/// Run a drag scenario from its static initial state; also return the bristle's
+/// statics setup and the body height.
+fn run_drag(sc: &Scenario) -> (Run, BristleSetup, f64) {
+    let (built, y0, setup, h) = prepare(sc);
     let run = simulate(&built.model, &y0, &sc.simulation, |_| {});
     assert!(run.error.is_none(), "{:?}", run.error);
-    eprintln!("report {:?}", run.report);
-    let last = run.samples.last().unwrap();
-    let n_dyn = last.tips[0].normal_force_n;
+    (run, setup, h)
+}
+
+/// The quasi-static paths to forward and backward sliding at height `h`.
+fn static_paths(setup: &BristleSetup, h: f64) -> ForceRatioReport {
     let st = foxtail_statics::StaticsSettings::default();
     let mut ws = foxtail_statics::NewtonWorkspace::default();
-    let fr = foxtail_statics::force_ratio_at_height(
-        &setup,
+    foxtail_statics::force_ratio_at_height(
+        setup,
         foxtail_statics::Ground::Penalty,
         h,
         None,
         &st,
         &mut ws,
     )
-    .unwrap();
+    .unwrap()
+}
+
+#[test]
+fn backward_drag_13_9_slides_unbuckled_at_the_static_normal_force() {
+    let sc = load("backward-drag-13.9.json");
+    let (run, setup, h) = run_drag(&sc);
+    let last = run.samples.last().unwrap();
+    let n_dyn = last.tips[0].normal_force_n;
+    let fr = static_paths(&setup, h);
     let n_static = fr.backward.normal_force_n();
-    eprintln!("dynamic {n_dyn} static {n_static}");
     assert!(
         ((n_dyn - n_static) / n_static).abs() < 0.01,
         "dynamic {n_dyn} vs static {n_static}"
@@ -38,23 +51,11 @@ fn backward_drag_13_9_slides_unbuckled_at_the_static_normal_force() {
 #[test]
 fn backward_drag_at_reference_height_slides_buckled_at_the_static_normal_force() {
     let sc = load("backward-drag-reference.json");
-    let (built, y0, setup, h) = prepare(&sc);
-    let run = simulate(&built.model, &y0, &sc.simulation, |_| {});
-    assert!(run.error.is_none(), "{:?}", run.error);
+    let (run, setup, h) = run_drag(&sc);
     assert_eq!(run.report.ended, "steady_slide");
     let last = run.samples.last().unwrap();
     let n_dyn = last.tips[0].normal_force_n;
-    let st = foxtail_statics::StaticsSettings::default();
-    let mut ws = foxtail_statics::NewtonWorkspace::default();
-    let fr = foxtail_statics::force_ratio_at_height(
-        &setup,
-        foxtail_statics::Ground::Penalty,
-        h,
-        None,
-        &st,
-        &mut ws,
-    )
-    .unwrap();
+    let fr = static_paths(&setup, h);
     assert_eq!(fr.backward.branch(), foxtail_statics::Branch::Buckled);
     let n_static = fr.backward.normal_force_n();
     assert!(
@@ -82,21 +83,9 @@ fn forward_drag_slides_at_the_static_forward_normal_force() {
             rate: 2.0,
         },
     );
-    let (built, y0, setup, h) = prepare(&sc);
-    let run = simulate(&built.model, &y0, &sc.simulation, |_| {});
-    assert!(run.error.is_none(), "{:?}", run.error);
+    let (run, setup, h) = run_drag(&sc);
     let n_dyn = run.samples.last().unwrap().tips[0].normal_force_n;
-    let st = foxtail_statics::StaticsSettings::default();
-    let mut ws = foxtail_statics::NewtonWorkspace::default();
-    let fr = foxtail_statics::force_ratio_at_height(
-        &setup,
-        foxtail_statics::Ground::Penalty,
-        h,
-        None,
-        &st,
-        &mut ws,
-    )
-    .unwrap();
+    let fr = static_paths(&setup, h);
     let n_static = fr.forward.normal_force_n();
     assert!(
         ((n_dyn - n_static) / n_static).abs() < 0.01,

@@ -48,6 +48,25 @@ pub struct MaterialConfig {
     pub damping_ratio: f64,
 }
 
+impl MaterialConfig {
+    /// Validate and convert to SI (MPa -> Pa).
+    pub fn resolve(&self) -> Result<Material, ModelError> {
+        let material = Material::new(
+            self.density_kg_m3,
+            self.youngs_modulus_mpa * 1e6,
+            self.damping_ratio,
+        )?;
+        if material.damping_ratio >= 1.0 {
+            return Err(ModelError::out_of_range(
+                "material.damping_ratio",
+                material.damping_ratio,
+                "must be below 1 (a material damping ratio, PLA is 0.01 to 0.05)",
+            ));
+        }
+        Ok(material)
+    }
+}
+
 /// Contact section of a config.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -60,6 +79,18 @@ pub struct ContactConfig {
     pub mu_k: f64,
     /// Characteristic velocity gamma, mm/s.
     pub characteristic_velocity_mm_s: f64,
+}
+
+impl ContactConfig {
+    /// Validate and convert to SI (mm/s -> m/s).
+    pub fn resolve(&self) -> Result<ContactLaw, ModelError> {
+        ContactLaw::new(
+            self.ground_stiffness_n_per_m,
+            self.ground_damping_n_s_per_m,
+            self.mu_k,
+            self.characteristic_velocity_mm_s * 1e-3,
+        )
+    }
 }
 
 /// Environment section of a config.
@@ -124,22 +155,8 @@ impl BristleSetupConfig {
             n_links: b.n_links as usize,
         };
         geometry.validate()?;
-        let m = &self.material;
-        let material = Material::new(m.density_kg_m3, m.youngs_modulus_mpa * 1e6, m.damping_ratio)?;
-        if material.damping_ratio >= 1.0 {
-            return Err(ModelError::out_of_range(
-                "material.damping_ratio",
-                material.damping_ratio,
-                "must be below 1 (a material damping ratio, PLA is 0.01 to 0.05)",
-            ));
-        }
-        let c = &self.contact;
-        let contact = ContactLaw::new(
-            c.ground_stiffness_n_per_m,
-            c.ground_damping_n_s_per_m,
-            c.mu_k,
-            c.characteristic_velocity_mm_s * 1e-3,
-        )?;
+        let material = self.material.resolve()?;
+        let contact = self.contact.resolve()?;
         let gravity = non_negative("environment.gravity_m_s2", self.environment.gravity_m_s2)?;
         let ground = self.environment.ground_height_mm;
         if !ground.is_finite() {

@@ -150,9 +150,11 @@ pub fn faer_solve(a: &[f64], n: usize, b: &[f64]) -> Vec<f64> {
     (0..n).map(|i| x[i]).collect()
 }
 
-/// Cholesky test: is the symmetric matrix positive definite?
-pub fn is_positive_definite(a: &[f64], n: usize) -> bool {
-    let mut l = a[..n * n].to_vec();
+/// Solve A x = b for a symmetric positive definite A (row-major, copied) by
+/// Cholesky; b becomes x. Returns false, leaving b unspecified, if A is not
+/// positive definite.
+pub fn cholesky_solve(a: &[f64], n: usize, b: &mut [f64]) -> bool {
+    let mut l = a.to_vec();
     for j in 0..n {
         let mut d = l[j * n + j];
         for k in 0..j {
@@ -170,6 +172,20 @@ pub fn is_positive_definite(a: &[f64], n: usize) -> bool {
             }
             l[i * n + j] = s / d;
         }
+    }
+    for i in 0..n {
+        let mut s = b[i];
+        for k in 0..i {
+            s -= l[i * n + k] * b[k];
+        }
+        b[i] = s / l[i * n + i];
+    }
+    for i in (0..n).rev() {
+        let mut s = b[i];
+        for k in (i + 1)..n {
+            s -= l[k * n + i] * b[k];
+        }
+        b[i] = s / l[i * n + i];
     }
     true
 }

@@ -16,7 +16,7 @@
 
 use foxtail_model::BristleSetup;
 
-use crate::linalg::symmetric_eigen;
+use crate::linalg::{cholesky_solve, symmetric_eigen};
 
 /// Which conservative energy to minimise.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -131,43 +131,6 @@ pub struct MinimizeReport {
     pub converged: bool,
     /// Smallest Hessian eigenvalue at the end divided by k_else (> 0: a minimum).
     pub min_curvature: f64,
-}
-
-fn cholesky_solve(a: &[f64], n: usize, b: &mut [f64]) -> bool {
-    let mut l = a.to_vec();
-    for j in 0..n {
-        let mut d = l[j * n + j];
-        for k in 0..j {
-            d -= l[j * n + k] * l[j * n + k];
-        }
-        if d <= 0.0 || !d.is_finite() {
-            return false;
-        }
-        let d = d.sqrt();
-        l[j * n + j] = d;
-        for i in (j + 1)..n {
-            let mut s = l[i * n + j];
-            for k in 0..j {
-                s -= l[i * n + k] * l[j * n + k];
-            }
-            l[i * n + j] = s / d;
-        }
-    }
-    for i in 0..n {
-        let mut s = b[i];
-        for k in 0..i {
-            s -= l[i * n + k] * b[k];
-        }
-        b[i] = s / l[i * n + i];
-    }
-    for i in (0..n).rev() {
-        let mut s = b[i];
-        for k in (i + 1)..n {
-            s -= l[k * n + i] * b[k];
-        }
-        b[i] = s / l[i * n + i];
-    }
-    true
 }
 
 /// Minimise `energy` from `theta` (overwritten). `tolerance` is on max |grad| / k_else.

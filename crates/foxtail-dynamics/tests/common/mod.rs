@@ -3,7 +3,6 @@
 
 use foxtail_dynamics::scenario::{Built, LinearDof, Scenario};
 use foxtail_dynamics::sim::initial_state;
-use foxtail_model::config::{BristleConfig, BristleSetupConfig, EnvironmentConfig};
 use foxtail_model::BristleSetup;
 use foxtail_statics::{reference_height_m, Ground, NewtonWorkspace, StaticsSettings};
 
@@ -17,26 +16,7 @@ pub fn load(name: &str) -> Scenario {
 
 /// The statics setup of bristle `b` of a scenario.
 pub fn setup_of(sc: &Scenario, b: usize) -> BristleSetup {
-    let bc = &sc.bristles[b];
-    BristleSetupConfig {
-        description: String::new(),
-        bristle: BristleConfig {
-            length_mm: bc.length_mm,
-            width_mm: bc.width_mm,
-            thickness_mm: bc.thickness_mm,
-            theta_ref_deg: bc.theta_ref_deg,
-            n_links: bc.n_links,
-            stiffness_ratio: 1.0,
-        },
-        material: sc.material.clone(),
-        contact: sc.contact.clone(),
-        environment: EnvironmentConfig {
-            gravity_m_s2: sc.gravity_m_s2,
-            ground_height_mm: 0.0,
-        },
-    }
-    .resolve()
-    .unwrap()
+    sc.bristle_setup_config(b).resolve().unwrap()
 }
 
 /// Build a single-body scenario whose y is held, with static-neutral bristles.
