@@ -79,6 +79,13 @@ pub struct ContactConfig {
     pub mu_k: f64,
     /// Characteristic velocity gamma, mm/s.
     pub characteristic_velocity_mm_s: f64,
+    /// Rounding of the friction law's corners at |v| = gamma, as a fraction of gamma
+    /// (default 0: the exact clamp of eq. 2). A value such as 0.2 makes the law C1,
+    /// which the implicit integrator's Newton iteration needs where a tip rides the
+    /// corner (decelerating to stick); the force changes by at most mu N e / 4, only
+    /// while (1 - e) gamma < |v| < (1 + e) gamma.
+    #[serde(default)]
+    pub friction_corner_rounding: f64,
 }
 
 impl ContactConfig {
@@ -89,7 +96,8 @@ impl ContactConfig {
             self.ground_damping_n_s_per_m,
             self.mu_k,
             self.characteristic_velocity_mm_s * 1e-3,
-        )
+        )?
+        .with_corner_rounding(self.friction_corner_rounding)
     }
 }
 

@@ -18,6 +18,10 @@ pub struct ContactLaw {
     pub mu_k: f64,
     /// Characteristic velocity gamma of the friction regularisation, m/s. Table 1: 1e-6.
     pub characteristic_velocity_m_s: f64,
+    /// Half-width e of the rounding of sat's corners at |v| = gamma, as a fraction of
+    /// gamma (0 = the exact clamp of eq. 2, the default; MODEL.md choice). With e > 0
+    /// the law is C1: quadratic blends on 1 - e < |s| < 1 + e. See [`rounded_saturate`].
+    pub corner_rounding: f64,
 }
 
 impl Default for ContactLaw {
@@ -27,6 +31,7 @@ impl Default for ContactLaw {
             damping_n_s_per_m: 75.0,
             mu_k: 0.4,
             characteristic_velocity_m_s: 1.0e-6,
+            corner_rounding: 0.0,
         }
     }
 }
@@ -47,6 +52,7 @@ impl ContactLaw {
                 "contact.characteristic_velocity_mm_s",
                 characteristic_velocity_m_s,
             )?,
+            corner_rounding: 0.0,
         };
         if law.mu_k > 10.0 {
             return Err(ModelError::out_of_range(
@@ -91,19 +97,33 @@ impl ContactLaw {
     /// F_R = -mu_k N sat(v / gamma), sat(s) = clamp(s, -1, 1).
     #[inline]
     pub fn friction_force_n(&self, normal_n: f64, v_m_s: f64) -> f64 {
-        -self.mu_k * normal_n * saturate(v_m_s / self.characteristic_velocity_m_s)
+        let s = v_m_s / self.characteristic_velocity_m_s;
+        -self.mu_k * normal_n * rounded_saturate(s, self.corner_rounding).0
+    }
+
+    /// The same law with its corners rounded over a half-width `e` (fraction of gamma,
+    /// 0 <= e < 1); rejects values out of range.
+    pub fn with_corner_rounding(mut self, e: f64) -> Result<Self, ModelError> {
+        if !(e.is_finite() && (0.0..1.0).contains(&e)) {
+            return Err(ModelError::out_of_range(
+                "contact.friction_corner_rounding",
+                e,
+                "must be in [0, 1) (a fraction of the characteristic velocity)",
+            ));
+        }
+        self.corner_rounding = e;
+        Ok(self)
     }
 
     /// Partial derivatives (dF/dN, dF/dv) of [`Self::friction_force_n`].
     #[inline]
     pub fn friction_force_partials(&self, normal_n: f64, v_m_s: f64) -> (f64, f64) {
         let s = v_m_s / self.characteristic_velocity_m_s;
-        let dfdv = if s.abs() < 1.0 {
-            -self.mu_k * normal_n / self.characteristic_velocity_m_s
-        } else {
-            0.0
-        };
-        (-self.mu_k * saturate(s), dfdv)
+        let (f, df) = rounded_saturate(s, self.corner_rounding);
+        (
+            -self.mu_k * f,
+            -self.mu_k * normal_n * df / self.characteristic_velocity_m_s,
+        )
     }
 
     /// Penetration a contact force `normal_n` needs on the elastic contact: N / K_G.
@@ -117,6 +137,23 @@ impl ContactLaw {
 #[inline]
 pub fn saturate(s: f64) -> f64 {
     s.clamp(-1.0, 1.0)
+}
+
+/// sat with its corners rounded, and its derivative: identical to [`saturate`] for
+/// |s| <= 1 - e and |s| >= 1 + e; in between, the quadratic
+/// |s| - (|s| - 1 + e)^2 / (4 e), which meets both pieces with matching slope (C1).
+/// It departs from the clamp by at most e / 4 (at |s| = 1). e = 0 gives the clamp.
+#[inline]
+pub fn rounded_saturate(s: f64, e: f64) -> (f64, f64) {
+    let a = s.abs();
+    if a <= 1.0 - e {
+        (s, 1.0)
+    } else if a >= 1.0 + e {
+        (s.signum(), 0.0)
+    } else {
+        let u = a - 1.0 + e;
+        (s.signum() * (a - u * u / (4.0 * e)), 1.0 - u / (2.0 * e))
+    }
 }
 
 #[cfg(test)]
@@ -150,6 +187,41 @@ mod tests {
         let fd_v = (law.friction_force_n(n, v + h) - law.friction_force_n(n, v - h)) / (2.0 * h);
         assert!((dn - fd_n).abs() < 1e-9);
         assert!((dv - fd_v).abs() / dv.abs() < 1e-4);
+    }
+
+    #[test]
+    fn rounded_corners_are_c1_and_exact_outside_the_blend() {
+        let e = 0.2;
+        for &s in &[-3.0, -1.2, -0.8, -0.1, 0.0, 0.5, 0.8, 1.2, 2.0] {
+            assert_eq!(rounded_saturate(s, e).0, saturate(s), "s = {s}");
+        }
+        // value and slope continuous at both blend ends
+        for &edge in &[1.0 - e, 1.0 + e] {
+            let (a, da) = rounded_saturate(edge - 1e-9, e);
+            let (b, db) = rounded_saturate(edge + 1e-9, e);
+            assert!(
+                (a - b).abs() < 1e-8 && (da - db).abs() < 1e-7,
+                "edge {edge}"
+            );
+        }
+        // largest departure e/4 at |s| = 1, odd symmetry, monotone
+        assert!((rounded_saturate(1.0, e).0 - (1.0 - e / 4.0)).abs() < 1e-15);
+        assert_eq!(rounded_saturate(-1.1, e).0, -rounded_saturate(1.1, e).0);
+        let mut prev = -2.0;
+        for k in 0..=400 {
+            let v = rounded_saturate(-2.0 + 0.01 * k as f64, e).0;
+            assert!(v >= prev);
+            prev = v;
+        }
+        // the derivative matches finite differences inside the blend
+        let law = ContactLaw::default().with_corner_rounding(e).unwrap();
+        let v = 1.05e-6;
+        let h = 1e-12;
+        let fd =
+            (law.friction_force_n(0.01, v + h) - law.friction_force_n(0.01, v - h)) / (2.0 * h);
+        let (_, dfdv) = law.friction_force_partials(0.01, v);
+        assert!((fd - dfdv).abs() < 1e-6 * dfdv.abs(), "{fd} vs {dfdv}");
+        assert!(ContactLaw::default().with_corner_rounding(1.0).is_err());
     }
 
     #[test]
