@@ -252,10 +252,47 @@ fn runs(c: &mut Criterion) {
     });
 }
 
+/// One 2 s gait cycle of the 16-bristle robots (issue target: under 2 s on one core),
+/// and a ten-cycle run reported once to show the cost per cycle does not grow.
+fn gaits(c: &mut Criterion) {
+    for name in ["gait-horizontal-force.json", "gait-inchworm.json"] {
+        let mut sc = load(name);
+        let (built, y0) = prepare(&sc);
+        sc.simulation.duration_s = 20.0;
+        let ten = simulate(&built.model, &y0, &sc.simulation, |_| {});
+        assert!(ten.error.is_none(), "{name}: {:?}", ten.error);
+        sc.simulation.duration_s = 2.0;
+        let one = simulate(&built.model, &y0, &sc.simulation, |_| {});
+        assert!(one.error.is_none(), "{name}: {:?}", one.error);
+        eprintln!(
+            "{name}: 1 cycle {:.2} s wall ({} steps); 10 cycles {:.2} s wall ({} steps), {:.2} s per cycle",
+            one.report.wall_time_s,
+            one.report.steps,
+            ten.report.wall_time_s,
+            ten.report.steps,
+            ten.report.wall_time_s / 10.0
+        );
+        let id = format!(
+            "{}_one_cycle",
+            name.trim_end_matches(".json").replace('-', "_")
+        );
+        c.bench_function(&id, |b| {
+            b.iter(|| {
+                black_box(simulate(
+                    &built.model,
+                    black_box(&y0),
+                    &sc.simulation,
+                    |_| {},
+                ))
+            })
+        });
+    }
+}
+
 criterion_group!(fast, evaluations);
 criterion_group! {
     name = slow;
     config = Criterion::default().sample_size(10).measurement_time(Duration::from_secs(10));
-    targets = runs
+    targets = runs, gaits
 }
 criterion_main!(fast, slow);

@@ -238,6 +238,10 @@ pub struct SimulationConfig {
     /// Switch contact off (conservation tests).
     #[serde(default = "yes")]
     pub contact: bool,
+    /// Gait cycle period, s: when given, outputs report the reference body's travel
+    /// in each whole cycle (`travel_per_cycle_m`).
+    #[serde(default)]
+    pub gait_period_s: Option<f64>,
 }
 
 /// A scenario file.
@@ -366,6 +370,20 @@ pub fn joint_damping(chain: &LinkageSpring, zeta: f64, model: DampingModel) -> V
     }
 }
 
+/// One bristle whose initial shape the statics crate must supply: the single-bristle
+/// problem equivalent to its start (see [`Scenario::static_neutral_requests`]).
+#[derive(Debug, Clone)]
+pub struct StaticNeutralRequest {
+    /// Bristle index.
+    pub bristle: usize,
+    /// The single bristle, ground at y = 0, reference angle turned by its segment's
+    /// initial rotation.
+    pub setup: BristleSetupConfig,
+    /// Root height above the wall it leans on, m; None when the straight bristle does
+    /// not reach the wall (it then starts at rest).
+    pub gap_m: Option<f64>,
+}
+
 /// A built model with its initial state and settings.
 #[derive(Debug, Clone)]
 pub struct Built {
@@ -413,6 +431,58 @@ impl Scenario {
         }
     }
 
+    /// The single-bristle static problems behind the `static_neutral` initial shapes of
+    /// a built model: each bristle starts in the neutral equilibrium of one bristle
+    /// whose root is as far from its wall as this one's is at t = 0. Spring 1 rests at
+    /// theta_1 = theta_ref - side psi (model.rs), so a segment rotated by psi is the
+    /// same problem with reference angle theta_ref - side psi on a level body; the
+    /// upper side is the mirror image of the lower one (MODEL.md frames).
+    pub fn static_neutral_requests(
+        &self,
+        built: &Built,
+    ) -> Result<Vec<StaticNeutralRequest>, DynamicsError> {
+        let model = &built.model;
+        let y0 = crate::sim::initial_state(model, &built.q0);
+        let poses = model.segment_states(0.0, &y0);
+        let (lower, upper) = model.walls(0.0);
+        let mut out = Vec::new();
+        for &b in &built.needs_static_neutral {
+            let br = &model.bristles[b];
+            let pose = poses[br.segment];
+            let (sn, cs) = pose[2].sin_cos();
+            let root_y = pose[1] + sn * br.anchor_m[0] + cs * br.anchor_m[1];
+            let gap_m = match br.side {
+                Side::Lower => root_y - lower.value,
+                Side::Upper => match upper {
+                    Some(u) => u.value - root_y,
+                    None => {
+                        return Err(bad(
+                            format!("bristles[{b}].initial"),
+                            "static_neutral on an upper bristle needs walls.upper_mm",
+                        ))
+                    }
+                },
+            };
+            let mut setup = self.bristle_setup_config(b);
+            setup.bristle.theta_ref_deg -= br.side.sign() * pose[2].to_degrees();
+            setup.environment.ground_height_mm = 0.0;
+            let theta = setup.bristle.theta_ref_deg.to_radians();
+            if theta.abs() >= std::f64::consts::FRAC_PI_2 {
+                return Err(bad(
+                    format!("bristles[{b}].initial"),
+                    "static_neutral: the segment's initial rotation turns the bristle past the wall",
+                ));
+            }
+            let reaches = gap_m < br.chain.link_length_m * br.chain.n_links as f64 * theta.cos();
+            out.push(StaticNeutralRequest {
+                bristle: b,
+                setup,
+                gap_m: reaches.then_some(gap_m),
+            });
+        }
+        Ok(out)
+    }
+
     /// Validate and build the model. `y_hold_m` supplies the height for a
     /// `hold_at_reference` y coordinate (resolved by the caller).
     pub fn build(&self, y_hold_m: Option<f64>) -> Result<Built, DynamicsError> {
@@ -434,6 +504,9 @@ impl Scenario {
                 "simulation.rtol",
                 format!("{} must be in (1e-13, 0.1)", sim.rtol),
             ));
+        }
+        if let Some(p) = sim.gait_period_s {
+            positive("simulation.gait_period_s".into(), p)?;
         }
         for (f, v) in [
             ("simulation.atol_angle_rad", sim.atol_angle_rad),

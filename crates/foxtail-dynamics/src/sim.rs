@@ -287,3 +287,74 @@ pub fn initial_state(model: &Model, q0: &[f64]) -> Vec<f64> {
     }
     y
 }
+
+/// The reference (root) segment's x at time `t_s`, m, linearly interpolated between
+/// samples; None outside the sampled interval.
+pub fn root_x_at(samples: &[Sample], t_s: f64) -> Option<f64> {
+    let last = samples.last()?;
+    if t_s < samples[0].t_s - 1e-12 || t_s > last.t_s + 1e-9 {
+        return None;
+    }
+    let k = samples.partition_point(|s| s.t_s < t_s);
+    if k == 0 {
+        return Some(samples[0].segments[0][0]);
+    }
+    if k >= samples.len() {
+        return Some(last.segments[0][0]);
+    }
+    let (a, b) = (&samples[k - 1], &samples[k]);
+    let w = ((t_s - a.t_s) / (b.t_s - a.t_s)).clamp(0.0, 1.0);
+    Some(a.segments[0][0] + w * (b.segments[0][0] - a.segments[0][0]))
+}
+
+/// The reference segment's forward travel in each whole gait cycle [kT, (k+1)T]
+/// covered by the samples, m.
+pub fn travel_per_cycle_m(samples: &[Sample], period_s: f64) -> Vec<f64> {
+    let mut out = Vec::new();
+    if !(period_s > 0.0) || samples.is_empty() {
+        return out;
+    }
+    let t0 = samples[0].t_s;
+    let mut k = 0usize;
+    while let (Some(a), Some(b)) = (
+        root_x_at(samples, t0 + k as f64 * period_s),
+        root_x_at(samples, t0 + (k + 1) as f64 * period_s),
+    ) {
+        out.push(b - a);
+        k += 1;
+    }
+    out
+}
+
+/// Mean forward speed of the reference segment over the run, m/s.
+pub fn mean_speed_m_s(samples: &[Sample]) -> Option<f64> {
+    let (a, b) = (samples.first()?, samples.last()?);
+    let dt = b.t_s - a.t_s;
+    (dt > 0.0).then(|| (b.segments[0][0] - a.segments[0][0]) / dt)
+}
+
+#[cfg(test)]
+mod cycle_tests {
+    use super::*;
+
+    fn samples(xs: &[(f64, f64)]) -> Vec<Sample> {
+        xs.iter()
+            .map(|&(t, x)| Sample {
+                t_s: t,
+                segments: vec![[x, 0.0, 0.0]],
+                tips: vec![],
+            })
+            .collect()
+    }
+
+    #[test]
+    fn travel_per_cycle_interpolates_and_counts_whole_cycles() {
+        // x = 2 t on [0, 5]: cycles of 2 s travel 4 each, and the half cycle is dropped.
+        let s = samples(&[(0.0, 0.0), (1.5, 3.0), (2.5, 5.0), (5.0, 10.0)]);
+        let c = travel_per_cycle_m(&s, 2.0);
+        assert_eq!(c.len(), 2);
+        assert!((c[0] - 4.0).abs() < 1e-12 && (c[1] - 4.0).abs() < 1e-12);
+        assert!((mean_speed_m_s(&s).unwrap() - 2.0).abs() < 1e-12);
+        assert!(root_x_at(&s, 5.5).is_none());
+    }
+}

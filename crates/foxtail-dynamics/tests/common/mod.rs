@@ -19,7 +19,8 @@ pub fn setup_of(sc: &Scenario, b: usize) -> BristleSetup {
     sc.bristle_setup_config(b).resolve().unwrap()
 }
 
-/// Build a single-body scenario whose y is held, with static-neutral bristles.
+/// Build a scenario, resolving `hold_at_reference` (from bristle 0) and every
+/// `static_neutral` bristle (as the CLI does).
 pub fn prepare(sc: &Scenario) -> (Built, Vec<f64>, BristleSetup, f64) {
     let setup = setup_of(sc, 0);
     let st = StaticsSettings::default();
@@ -32,18 +33,19 @@ pub fn prepare(sc: &Scenario) -> (Built, Vec<f64>, BristleSetup, f64) {
     };
     let mut built = sc.build(hold).unwrap();
     let h = built.q0[1];
-    for &b in &built.needs_static_neutral.clone() {
-        let s = setup_of(sc, b);
+    for r in sc.static_neutral_requests(&built).unwrap() {
+        let Some(gap_m) = r.gap_m else { continue };
+        let s = r.setup.resolve().unwrap();
         let eq = foxtail_statics::force_ratio::neutral_equilibrium(
             &s,
             Ground::Penalty,
-            h,
+            gap_m,
             None,
             &st,
             &mut ws,
         )
         .unwrap();
-        let off = built.model.bristles[b].offset;
+        let off = built.model.bristles[r.bristle].offset;
         built.q0[off..off + eq.angles_rad.len()].copy_from_slice(&eq.angles_rad);
     }
     let y0 = initial_state(&built.model, &built.q0);
