@@ -5,8 +5,9 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use anyhow::Context;
-use foxtail_dynamics::scenario::{Built, LinearDof, Scenario};
-use foxtail_dynamics::sim::{initial_state, simulate, Run};
+use foxtail_dynamics::profile::Profile;
+use foxtail_dynamics::scenario::{AngularDof, Built, JointMotion, LinearDof, Scenario};
+use foxtail_dynamics::sim::{initial_state, mean_speed_m_s, simulate, travel_per_cycle_m, Run};
 use foxtail_model::BristleSetup;
 use foxtail_statics::force_ratio::neutral_equilibrium;
 use foxtail_statics::{reference_height_m, Ground, NewtonWorkspace, StaticsSettings};
@@ -14,6 +15,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use plotters::style::RGBColor;
 use serde_json::{json, Value};
 
+use crate::animation;
 use crate::output::{write_atomic, write_figure, write_json};
 use crate::plot::{self, Series};
 use crate::UsageError;
@@ -85,7 +87,9 @@ fn setup_of(sc: &Scenario, b: usize) -> anyhow::Result<BristleSetup> {
 }
 
 /// Build the model, resolving `hold_at_reference` and `static_neutral` with the
-/// statics crate (lower bristles on the root segment, body not rotated).
+/// statics crate: each `static_neutral` bristle starts in the neutral equilibrium of
+/// one bristle whose root is as far from its wall as this one's is at t = 0 (the
+/// rest shape if the straight bristle does not reach the wall).
 pub fn resolve(sc: &Scenario) -> anyhow::Result<Built> {
     let st = StaticsSettings::default();
     let mut ws = NewtonWorkspace::default();
@@ -106,19 +110,19 @@ pub fn resolve(sc: &Scenario) -> anyhow::Result<Built> {
         _ => None,
     };
     let mut built = sc.build(hold).map_err(|e| UsageError(e.to_string()))?;
-    for b in built.needs_static_neutral.clone() {
-        let br = &built.model.bristles[b];
-        if br.segment != 0 || br.side != foxtail_dynamics::model::Side::Lower {
-            return Err(UsageError(format!(
-                "bristles[{b}].initial: static_neutral needs a lower bristle on the root segment"
-            ))
-            .into());
-        }
-        let root_h = built.q0[1] + anchor_y(b);
-        let s = setup_of(sc, b)?;
-        let eq = neutral_equilibrium(&s, Ground::Penalty, root_h, None, &st, &mut ws)
+    let requests = sc
+        .static_neutral_requests(&built)
+        .map_err(|e| UsageError(e.to_string()))?;
+    for r in requests {
+        let b = r.bristle;
+        let Some(gap_m) = r.gap_m else { continue };
+        let s = r
+            .setup
+            .resolve()
+            .map_err(|e| UsageError(format!("bristles[{b}] (static_neutral): {e}")))?;
+        let eq = neutral_equilibrium(&s, Ground::Penalty, gap_m, None, &st, &mut ws)
             .map_err(|e| UsageError(format!("bristles[{b}].initial static_neutral: {e}")))?;
-        let off = br.offset;
+        let off = built.model.bristles[b].offset;
         built.q0[off..off + eq.angles_rad.len()].copy_from_slice(&eq.angles_rad);
     }
     Ok(built)
@@ -206,7 +210,13 @@ fn write_outputs(
                 .collect()
         })
         .unwrap_or_default();
+    let period = sc.simulation.gait_period_s;
+    let per_cycle = period.map(|p| travel_per_cycle_m(&run.samples, p));
     let summary = json!({
+        "reference_body": model.segments[0].name,
+        "gait_period_s": period,
+        "travel_per_cycle_m": per_cycle,
+        "mean_speed_m_s": mean_speed_m_s(&run.samples),
         "net_displacement_m": net,
         "final": final_tips,
         "report": run.report,
@@ -334,7 +344,217 @@ fn write_outputs(
     write_figure(&dir.join("shapes.svg"), |p| {
         plot::shapes_svg(p, "Bristle shapes at evenly spaced times", &shapes, ground)
     })?;
+    write_animation(built, run, &dir.join("animation.svg"))?;
+    write_gait_figure(sc, built, run, &dir.join("gait.svg"))?;
     Ok(())
+}
+
+/// The inputs of a scenario that are functions of time: forced or prescribed body
+/// coordinates, prescribed joints and moving walls, each with its label and unit.
+fn actuation_inputs(sc: &Scenario) -> Vec<(String, Profile)> {
+    let mut out = Vec::new();
+    for (name, d) in [("root x", &sc.root.x), ("root y", &sc.root.y)] {
+        match d {
+            LinearDof::ForceN(p) => out.push((format!("{name} force (N)"), p.clone())),
+            LinearDof::PrescribedMm(p) => out.push((format!("{name} (mm)"), p.clone())),
+            _ => {}
+        }
+    }
+    match &sc.root.rotation {
+        AngularDof::PrescribedDeg(p) => out.push(("root rotation (deg)".into(), p.clone())),
+        AngularDof::TorqueNMm(p) => out.push(("root torque (N mm)".into(), p.clone())),
+        AngularDof::Free => {}
+    }
+    for j in &sc.joints {
+        if let JointMotion::Prescribed(p) = &j.motion {
+            let unit = if j.kind == "prismatic" { "mm" } else { "deg" };
+            out.push((
+                format!("joint {}-{} ({unit})", j.parent, j.child),
+                p.clone(),
+            ));
+        }
+    }
+    let moving = |p: &Profile| !matches!(p, Profile::Constant(_));
+    if moving(&sc.walls.lower_mm) {
+        out.push(("lower wall (mm)".into(), sc.walls.lower_mm.clone()));
+    }
+    if let Some(u) = sc.walls.upper_mm.as_ref().filter(|u| moving(u)) {
+        out.push(("upper wall (mm)".into(), u.clone()));
+    }
+    out
+}
+
+/// The gait summary figure, after the paper's section 4 result figures (21, 23, 25,
+/// 27, 30, 33): the actuation inputs, the friction sums of the lower and upper
+/// bristles (and per segment when there are several), and the x of every segment
+/// with the tips of the first lower and first upper bristle of the first and last
+/// segments.
+fn write_gait_figure(sc: &Scenario, built: &Built, run: &Run, path: &Path) -> anyhow::Result<()> {
+    use foxtail_dynamics::model::Side;
+    let model = &built.model;
+    let ts: Vec<f64> = run.samples.iter().map(|s| s.t_s).collect();
+    let color = |k: usize| PALETTE[k % PALETTE.len()];
+    let inputs: Vec<Series> = actuation_inputs(sc)
+        .into_iter()
+        .enumerate()
+        .map(|(k, (label, p))| Series {
+            label,
+            points: ts.iter().map(|&t| (t, p.eval(t).value)).collect(),
+            color: color(k),
+            dashed: false,
+        })
+        .collect();
+    let mut groups: Vec<(String, Vec<usize>)> = Vec::new();
+    for (side, name) in [(Side::Lower, "lower"), (Side::Upper, "upper")] {
+        let idx: Vec<usize> = (0..model.bristles.len())
+            .filter(|&b| model.bristles[b].side == side)
+            .collect();
+        if model.segments.len() > 1 {
+            for (si, seg) in model.segments.iter().enumerate() {
+                let sub: Vec<usize> = idx
+                    .iter()
+                    .copied()
+                    .filter(|&b| model.bristles[b].segment == si)
+                    .collect();
+                if !sub.is_empty() && model.segments.len() <= 3 {
+                    groups.push((format!("F_R {name}, {}", seg.name), sub));
+                }
+            }
+        }
+        if !idx.is_empty() {
+            groups.push((format!("F_R {name} (sum)"), idx));
+        }
+    }
+    let friction: Vec<Series> = groups
+        .iter()
+        .enumerate()
+        .map(|(k, (label, idx))| Series {
+            label: label.clone(),
+            points: run
+                .samples
+                .iter()
+                .map(|s| (s.t_s, idx.iter().map(|&b| s.tips[b].friction_force_n).sum()))
+                .collect(),
+            color: color(k),
+            dashed: label.contains("upper"),
+        })
+        .collect();
+    let mut pos: Vec<Series> = model
+        .segments
+        .iter()
+        .enumerate()
+        .map(|(i, seg)| Series {
+            label: format!("x_B {}", seg.name),
+            points: run
+                .samples
+                .iter()
+                .map(|s| (s.t_s, s.segments[i][0] * 1e3))
+                .collect(),
+            color: if i == 0 {
+                RGBColor(0, 0, 0)
+            } else {
+                RGBColor(110, 110, 110)
+            },
+            dashed: i > 0,
+        })
+        .collect();
+    let last_seg = model.segments.len() - 1;
+    let mut picks = Vec::new();
+    for seg in [0, last_seg] {
+        for side in [Side::Lower, Side::Upper] {
+            if let Some(b) = (0..model.bristles.len())
+                .find(|&b| model.bristles[b].segment == seg && model.bristles[b].side == side)
+            {
+                if !picks.contains(&b) {
+                    picks.push(b);
+                }
+            }
+        }
+    }
+    for (k, &b) in picks.iter().enumerate() {
+        pos.push(Series {
+            label: format!("x_E {}", built.bristle_names[b]),
+            points: run
+                .samples
+                .iter()
+                .map(|s| (s.t_s, s.tips[b].tip_x_m * 1e3))
+                .collect(),
+            color: color(k + 3),
+            dashed: false,
+        });
+    }
+    write_figure(path, |p| {
+        plot::stacked_svg(
+            p,
+            "time (s)",
+            &[
+                (
+                    "Actuation".into(),
+                    "input (units in the legend)".into(),
+                    inputs,
+                ),
+                (
+                    "Friction on the bristle tips".into(),
+                    "F_R (N)".into(),
+                    friction,
+                ),
+                ("Body and bristle-tip x".into(), "x (mm)".into(), pos),
+            ],
+        )
+    })
+}
+
+/// The animated SVG of the run (at most about 300 frames, evenly spaced samples).
+fn write_animation(built: &Built, run: &Run, path: &Path) -> anyhow::Result<()> {
+    let model = &built.model;
+    let stride = run.samples.len().div_ceil(300).max(1);
+    let mut frames = Vec::new();
+    for (idx, s) in run.samples.iter().enumerate() {
+        if idx % stride != 0 && idx + 1 != run.samples.len() {
+            continue;
+        }
+        let Some(y) = run_states(run, idx) else { break };
+        let mm = |p: &[f64; 2]| (p[0] * 1e3, p[1] * 1e3);
+        let (lower, upper) = model.walls(s.t_s);
+        frames.push(animation::Frame {
+            t_s: s.t_s,
+            segments: s
+                .segments
+                .iter()
+                .zip(&model.segments)
+                .map(|(p, g)| {
+                    animation::rectangle(
+                        p[0] * 1e3,
+                        p[1] * 1e3,
+                        p[2],
+                        g.width_m * 1e3,
+                        g.height_m * 1e3,
+                    )
+                })
+                .collect(),
+            bristles: model
+                .bristle_shapes(s.t_s, y)
+                .iter()
+                .map(|pts| pts.iter().map(mm).collect())
+                .collect(),
+            lower_mm: lower.value * 1e3,
+            upper_mm: upper.map(|u| u.value * 1e3),
+        });
+    }
+    let upper: Vec<bool> = model
+        .bristles
+        .iter()
+        .map(|b| b.side == foxtail_dynamics::model::Side::Upper)
+        .collect();
+    let title = model
+        .segments
+        .first()
+        .map(|s| format!("foxtail robot, reference body `{}`", s.name))
+        .unwrap_or_default();
+    write_atomic(
+        path,
+        animation::animated_svg(&title, &frames, &upper).as_bytes(),
+    )
 }
 
 fn run_states(run: &Run, idx: usize) -> Option<&[f64]> {

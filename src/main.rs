@@ -3,6 +3,7 @@
 //! The CLI only parses, runs and writes: the physics lives in `foxtail-model` and
 //! `foxtail-statics`.
 
+mod animation;
 mod config;
 mod dynamics_cmd;
 mod output;

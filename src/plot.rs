@@ -190,6 +190,25 @@ pub fn line_svg(
         .with_context(|| format!("writing {}", path.display()))
 }
 
+/// Stacked line-plot panels sharing the x axis (one per `(title, y label, series)`),
+/// SVG: the layout of the paper's multi-graph result figures (e.g. figure 27).
+pub fn stacked_svg(
+    path: &Path,
+    x_label: &str,
+    panels: &[(String, String, Vec<Series>)],
+) -> Result<()> {
+    ensure_font()?;
+    let n = panels.len().max(1);
+    let root = SVGBackend::new(path, (LINE_SIZE.0, 330 * n as u32)).into_drawing_area();
+    root.fill(&WHITE).map_err(draw_err)?;
+    for (area, (title, y_label, series)) in root.split_evenly((n, 1)).iter().zip(panels) {
+        draw_line_plot(area, title, x_label, y_label, series)?;
+    }
+    root.present()
+        .map_err(draw_err)
+        .with_context(|| format!("writing {}", path.display()))
+}
+
 /// Bristle shapes: each shape is a polyline of (x_mm, y_mm) joint positions with a label,
 /// drawn with equal axis scaling, the ground line y = ground_mm drawn, SVG.
 ///
