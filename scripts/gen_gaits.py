@@ -54,7 +54,10 @@ def row(segment, width_mm, n, y_mm, side, prefix, lengths=None, start=0):
 
 
 def simulation(extra=None):
-    s = {"duration_s": PERIOD_S * CYCLES, "sample_interval_s": 0.01, "gait_period_s": PERIOD_S}
+    s = {"duration_s": PERIOD_S * CYCLES, "sample_interval_s": 0.01, "gait_period_s": PERIOD_S,
+         # the integrator's defaults, spelled out so `--set` can tighten them
+         "rtol": 1e-5, "atol_angle_rad": 1e-7, "atol_position_m": 1e-9,
+         "atol_rate_rad_s": 1e-5, "atol_velocity_m_s": 1e-7}
     s.update(extra or {})
     return s
 

@@ -46,19 +46,25 @@ impl Run {
 }
 
 fn run_gait(name: &str, cycles: usize) -> Run {
+    run_gait_with(name, cycles, &[], name)
+}
+
+fn run_gait_with(name: &str, cycles: usize, sets: &[&str], tag: &str) -> Run {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let file = root.join(format!("configs/scenarios/gait-{name}.json"));
-    let dir = std::env::temp_dir().join(format!("foxtail-gait-{}-{name}", std::process::id()));
+    let dir = std::env::temp_dir().join(format!("foxtail-gait-{}-{tag}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    let out = Command::new(env!("CARGO_BIN_EXE_foxtail"))
-        .arg("simulate")
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_foxtail"));
+    cmd.arg("simulate")
         .arg(&file)
         .arg("--out")
         .arg(&dir)
         .arg("--set")
-        .arg(format!("simulation.duration_s={}", 2.0 * cycles as f64))
-        .output()
-        .expect("run foxtail");
+        .arg(format!("simulation.duration_s={}", 2.0 * cycles as f64));
+    for s in sets {
+        cmd.arg("--set").arg(s);
+    }
+    let out = cmd.output().expect("run foxtail");
     assert!(
         out.status.success(),
         "{name}: {}",
@@ -240,4 +246,27 @@ fn heavy_inchworm_still_walks_but_tilts_and_travels_less() {
         max_tilt(&heavy),
         max_tilt(&light)
     );
+}
+
+#[test]
+fn gait_travel_is_converged_in_the_tolerances() {
+    // Halving every tolerance changes the inchworm's travel per cycle by under 1 %.
+    let base = run_gait_with("inchworm", 1, &[], "inchworm-tol-base");
+    let tight = run_gait_with(
+        "inchworm",
+        1,
+        &[
+            "simulation.rtol=5e-6",
+            "simulation.atol_angle_rad=5e-8",
+            "simulation.atol_position_m=5e-10",
+            "simulation.atol_rate_rad_s=5e-6",
+            "simulation.atol_velocity_m_s=5e-8",
+        ],
+        "inchworm-tol-tight",
+    );
+    let (a, b) = (
+        base.travel_per_cycle_mm()[0],
+        tight.travel_per_cycle_mm()[0],
+    );
+    assert!((a - b).abs() < 0.01 * b.abs(), "{a} mm vs {b} mm");
 }
