@@ -361,4 +361,24 @@ fn simulate_bad_input_names_the_field_and_exits_2() {
         ],
         "simulation.duration_s",
     );
+    // the gait fields
+    for (set, field) in [
+        ("simulation.gait_period_s=-2", "simulation.gait_period_s"),
+        (
+            "contact.friction_corner_rounding=1.5",
+            "contact.friction_corner_rounding",
+        ),
+    ] {
+        assert_usage_error(
+            &[
+                "simulate",
+                "configs/scenarios/gait-inchworm.json",
+                "--out",
+                d,
+                "--set",
+                set,
+            ],
+            field,
+        );
+    }
 }
