@@ -17,19 +17,8 @@ use serde_json::{json, Value};
 
 use crate::animation;
 use crate::output::{write_atomic, write_figure, write_json};
-use crate::plot::{self, Series};
+use crate::plot::{self, series_color, Series};
 use crate::UsageError;
-
-const PALETTE: [RGBColor; 8] = [
-    RGBColor(31, 119, 180),
-    RGBColor(255, 127, 14),
-    RGBColor(44, 160, 44),
-    RGBColor(214, 39, 40),
-    RGBColor(148, 103, 189),
-    RGBColor(140, 86, 75),
-    RGBColor(227, 119, 194),
-    RGBColor(127, 127, 127),
-];
 
 /// Set a dotted path (`root.y.prescribed_mm.constant`, `bristles.0.length_mm`) in a
 /// JSON value; the path must exist, so typos are caught.
@@ -110,21 +99,11 @@ pub fn resolve(sc: &Scenario) -> anyhow::Result<Built> {
         _ => None,
     };
     let mut built = sc.build(hold).map_err(|e| UsageError(e.to_string()))?;
-    let requests = sc
-        .static_neutral_requests(&built)
-        .map_err(|e| UsageError(e.to_string()))?;
-    for r in requests {
-        let b = r.bristle;
-        let Some(gap_m) = r.gap_m else { continue };
-        let s = r
-            .setup
-            .resolve()
-            .map_err(|e| UsageError(format!("bristles[{b}] (static_neutral): {e}")))?;
-        let eq = neutral_equilibrium(&s, Ground::Penalty, gap_m, None, &st, &mut ws)
-            .map_err(|e| UsageError(format!("bristles[{b}].initial static_neutral: {e}")))?;
-        let off = built.model.bristles[b].offset;
-        built.q0[off..off + eq.angles_rad.len()].copy_from_slice(&eq.angles_rad);
-    }
+    sc.apply_static_neutral(&mut built, |setup, gap_m| {
+        neutral_equilibrium(setup, Ground::Penalty, gap_m, None, &st, &mut ws)
+            .map(|eq| eq.angles_rad)
+    })
+    .map_err(|e| UsageError(e.to_string()))?;
     Ok(built)
 }
 
@@ -235,7 +214,7 @@ fn write_outputs(
                 .map(|(b, name)| Series {
                     label: name.clone(),
                     points: run.samples.iter().map(|s| (s.t_s, f(&s.tips[b]))).collect(),
-                    color: PALETTE[b % PALETTE.len()],
+                    color: series_color(b),
                     dashed,
                 })
                 .collect()
@@ -309,7 +288,7 @@ fn write_outputs(
                     .iter()
                     .map(|x| (x.t_s, x.segments[i][1] * 1e3))
                     .collect(),
-                color: PALETTE[i % PALETTE.len()],
+                color: series_color(i),
                 dashed: false,
             })
             .collect();
@@ -393,32 +372,32 @@ fn write_gait_figure(sc: &Scenario, built: &Built, run: &Run, path: &Path) -> an
     use foxtail_dynamics::model::Side;
     let model = &built.model;
     let ts: Vec<f64> = run.samples.iter().map(|s| s.t_s).collect();
-    let color = |k: usize| PALETTE[k % PALETTE.len()];
     let inputs: Vec<Series> = actuation_inputs(sc)
         .into_iter()
         .enumerate()
         .map(|(k, (label, p))| Series {
             label,
             points: ts.iter().map(|&t| (t, p.eval(t).value)).collect(),
-            color: color(k),
+            color: series_color(k),
             dashed: false,
         })
         .collect();
+    // Per-segment sums for robots of two or three segments (inchworm, phase
+    // difference); more would crowd the panel (the carangiform's 8).
+    let per_segment = (2..=3).contains(&model.segments.len());
     let mut groups: Vec<(String, Vec<usize>)> = Vec::new();
     for (side, name) in [(Side::Lower, "lower"), (Side::Upper, "upper")] {
         let idx: Vec<usize> = (0..model.bristles.len())
             .filter(|&b| model.bristles[b].side == side)
             .collect();
-        if model.segments.len() > 1 {
-            for (si, seg) in model.segments.iter().enumerate() {
-                let sub: Vec<usize> = idx
-                    .iter()
-                    .copied()
-                    .filter(|&b| model.bristles[b].segment == si)
-                    .collect();
-                if !sub.is_empty() && model.segments.len() <= 3 {
-                    groups.push((format!("F_R {name}, {}", seg.name), sub));
-                }
+        for (si, seg) in model.segments.iter().enumerate().filter(|_| per_segment) {
+            let sub: Vec<usize> = idx
+                .iter()
+                .copied()
+                .filter(|&b| model.bristles[b].segment == si)
+                .collect();
+            if !sub.is_empty() {
+                groups.push((format!("F_R {name}, {}", seg.name), sub));
             }
         }
         if !idx.is_empty() {
@@ -435,7 +414,7 @@ fn write_gait_figure(sc: &Scenario, built: &Built, run: &Run, path: &Path) -> an
                 .iter()
                 .map(|s| (s.t_s, idx.iter().map(|&b| s.tips[b].friction_force_n).sum()))
                 .collect(),
-            color: color(k),
+            color: series_color(k),
             dashed: label.contains("upper"),
         })
         .collect();
@@ -479,7 +458,7 @@ fn write_gait_figure(sc: &Scenario, built: &Built, run: &Run, path: &Path) -> an
                 .iter()
                 .map(|s| (s.t_s, s.tips[b].tip_x_m * 1e3))
                 .collect(),
-            color: color(k + 3),
+            color: series_color(k + 3),
             dashed: false,
         });
     }
@@ -778,13 +757,13 @@ pub fn simulate_sweep_cmd(
         Series {
             label: "net body displacement (mm)".into(),
             points: pts,
-            color: PALETTE[0],
+            color: series_color(0),
             dashed: false,
         },
         Series {
             label: "press depth (mm)".into(),
             points: depth,
-            color: PALETTE[1],
+            color: series_color(1),
             dashed: true,
         },
     ];

@@ -52,6 +52,23 @@ const OVERLAY_COLORS: [RGBColor; 4] = [
     RGBColor(0, 200, 255),
 ];
 
+/// The colours cycled through for series and shapes (matplotlib's "tab" order).
+pub const PALETTE: [RGBColor; 8] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+];
+
+/// The k-th colour of [`PALETTE`], cycling.
+pub fn series_color(k: usize) -> RGBColor {
+    PALETTE[k % PALETTE.len()]
+}
+
 /// One line of a line plot.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Series {
@@ -1161,21 +1178,6 @@ fn draw_heatmap<DB: DrawingBackend>(
 // Bristle shapes
 // ---------------------------------------------------------------------------
 
-/// Colours cycled through for bristle shapes.
-fn shape_color(k: usize) -> RGBColor {
-    const COLORS: [RGBColor; 8] = [
-        RGBColor(31, 119, 180),
-        RGBColor(214, 39, 40),
-        RGBColor(44, 160, 44),
-        RGBColor(148, 103, 189),
-        RGBColor(255, 127, 14),
-        RGBColor(23, 190, 207),
-        RGBColor(140, 86, 75),
-        RGBColor(227, 119, 194),
-    ];
-    COLORS[k % COLORS.len()]
-}
-
 fn draw_shapes<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     title: &str,
@@ -1257,7 +1259,7 @@ fn draw_shapes<DB: DrawingBackend>(
     }
 
     for (k, (label, pts)) in shapes.iter().enumerate() {
-        let color = shape_color(k);
+        let color = series_color(k);
         let series = Series {
             label: label.clone(),
             points: Vec::new(),

@@ -220,6 +220,19 @@ fn evaluations(c: &mut Criterion) {
     );
 }
 
+/// Benchmark one whole run of a built model from `y0`.
+fn bench_simulation(
+    c: &mut Criterion,
+    id: &str,
+    built: &Built,
+    y0: &[f64],
+    sim: &foxtail_dynamics::scenario::SimulationConfig,
+) {
+    c.bench_function(id, |b| {
+        b.iter(|| black_box(simulate(&built.model, black_box(y0), sim, |_| {})))
+    });
+}
+
 fn runs(c: &mut Criterion) {
     let mut sc = load("backward-drag-reference.json");
     sc.simulation.duration_s = 4.0;
@@ -228,28 +241,16 @@ fn runs(c: &mut Criterion) {
     let check = simulate(&built.model, &y0, &sc.simulation, |_| {});
     assert!(check.error.is_none(), "{:?}", check.error);
     eprintln!("backward-drag-reference 4 s: {:?}", check.report);
-    c.bench_function("backward_drag_reference_4s", |b| {
-        b.iter(|| {
-            black_box(simulate(
-                &built.model,
-                black_box(&y0),
-                &sc.simulation,
-                |_| {},
-            ))
-        })
-    });
+    bench_simulation(c, "backward_drag_reference_4s", &built, &y0, &sc.simulation);
 
     let rb = robot();
-    c.bench_function("robot_basic_one_cycle", |b| {
-        b.iter(|| {
-            black_box(simulate(
-                &rb.built.model,
-                black_box(&rb.y0),
-                &rb.sc.simulation,
-                |_| {},
-            ))
-        })
-    });
+    bench_simulation(
+        c,
+        "robot_basic_one_cycle",
+        &rb.built,
+        &rb.y0,
+        &rb.sc.simulation,
+    );
 }
 
 /// One 2 s gait cycle of the 16-bristle robots (issue target: under 2 s on one core),
@@ -276,16 +277,7 @@ fn gaits(c: &mut Criterion) {
             "{}_one_cycle",
             name.trim_end_matches(".json").replace('-', "_")
         );
-        c.bench_function(&id, |b| {
-            b.iter(|| {
-                black_box(simulate(
-                    &built.model,
-                    black_box(&y0),
-                    &sc.simulation,
-                    |_| {},
-                ))
-            })
-        });
+        bench_simulation(c, &id, &built, &y0, &sc.simulation);
     }
 }
 

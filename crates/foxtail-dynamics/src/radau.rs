@@ -695,6 +695,33 @@ impl Work {
         }
     }
 
+    /// Hand every sample time up to `limit` to `on_sample`, by dense output from the
+    /// last accepted step ending at `(t, y)` with size `h`; `next` advances past them.
+    /// Returns the sample time at which `on_sample` asked to stop (the state is then in
+    /// `ysample`).
+    #[allow(clippy::too_many_arguments)]
+    fn emit_samples(
+        &mut self,
+        k: &Coeffs,
+        t: f64,
+        h: f64,
+        y: &[f64],
+        times: &[f64],
+        next: &mut usize,
+        limit: f64,
+        on_sample: &mut impl FnMut(f64, &[f64]) -> Control,
+    ) -> Option<f64> {
+        while *next < times.len() && times[*next] <= limit {
+            let ts = times[*next];
+            self.dense(k, ts, t, h, y);
+            *next += 1;
+            if on_sample(ts, &self.ysample) == Control::Stop {
+                return Some(ts);
+            }
+        }
+        None
+    }
+
     /// Dense output at `ts` from the last accepted step ending at `(t, y)` with size `h`.
     fn dense(&mut self, k: &Coeffs, ts: f64, t: f64, h: f64, y: &[f64]) {
         let s = (ts - t) / h;
@@ -1143,18 +1170,22 @@ pub fn integrate<S: OdeSystem>(
             }
             w.update_scal(&y);
 
-            while next_sample < sample_times.len() && sample_times[next_sample] <= t {
-                let ts = sample_times[next_sample];
-                w.dense(&k, ts, t, hold, &y);
-                if on_sample(ts, &w.ysample) == Control::Stop {
-                    return Ok(Solution {
-                        t: ts,
-                        y: w.ysample.clone(),
-                        stats,
-                        stopped: true,
-                    });
-                }
-                next_sample += 1;
+            if let Some(ts) = w.emit_samples(
+                &k,
+                t,
+                hold,
+                &y,
+                sample_times,
+                &mut next_sample,
+                t,
+                &mut on_sample,
+            ) {
+                return Ok(Solution {
+                    t: ts,
+                    y: w.ysample.clone(),
+                    stats,
+                    stopped: true,
+                });
             }
             on_step(t, &y, &stats);
             caljac = false;
@@ -1184,18 +1215,22 @@ pub fn integrate<S: OdeSystem>(
                 if h <= 10.0 * f64::EPSILON * t_end.abs() {
                     // Round-off remainder: we are at t_end.
                     t = t_end;
-                    while next_sample < sample_times.len() {
-                        let ts = sample_times[next_sample];
-                        w.dense(&k, ts, t, hold, &y);
-                        if on_sample(ts, &w.ysample) == Control::Stop {
-                            return Ok(Solution {
-                                t: ts,
-                                y: w.ysample.clone(),
-                                stats,
-                                stopped: true,
-                            });
-                        }
-                        next_sample += 1;
+                    if let Some(ts) = w.emit_samples(
+                        &k,
+                        t,
+                        hold,
+                        &y,
+                        sample_times,
+                        &mut next_sample,
+                        f64::INFINITY,
+                        &mut on_sample,
+                    ) {
+                        return Ok(Solution {
+                            t: ts,
+                            y: w.ysample.clone(),
+                            stats,
+                            stopped: true,
+                        });
                     }
                     return Ok(Solution {
                         t,

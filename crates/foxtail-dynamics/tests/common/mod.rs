@@ -33,21 +33,18 @@ pub fn prepare(sc: &Scenario) -> (Built, Vec<f64>, BristleSetup, f64) {
     };
     let mut built = sc.build(hold).unwrap();
     let h = built.q0[1];
-    for r in sc.static_neutral_requests(&built).unwrap() {
-        let Some(gap_m) = r.gap_m else { continue };
-        let s = r.setup.resolve().unwrap();
-        let eq = foxtail_statics::force_ratio::neutral_equilibrium(
-            &s,
+    sc.apply_static_neutral(&mut built, |s, gap_m| {
+        foxtail_statics::force_ratio::neutral_equilibrium(
+            s,
             Ground::Penalty,
             gap_m,
             None,
             &st,
             &mut ws,
         )
-        .unwrap();
-        let off = built.model.bristles[r.bristle].offset;
-        built.q0[off..off + eq.angles_rad.len()].copy_from_slice(&eq.angles_rad);
-    }
+        .map(|eq| eq.angles_rad)
+    })
+    .unwrap();
     let y0 = initial_state(&built.model, &built.q0);
     (built, y0, setup, h)
 }
