@@ -10,7 +10,8 @@
 //! t = 1 s of its own run (all tips in contact, velocities nonzero); the setup
 //! integrates that run once and reports the work counters, the final body pose and
 //! the pipe check on stderr. The Jacobian is the integrator's own finite-difference
-//! scheme (radau.rs has no public helper for it), copied here.
+//! scheme (radau.rs has no public helper for it), copied here, and the structured
+//! Jacobian of `jacobian.rs` that the integrator actually uses.
 
 use std::hint::black_box;
 use std::sync::OnceLock;
@@ -218,6 +219,20 @@ fn evaluations(c: &mut Criterion) {
         jac.iter().all(|v| v.is_finite()),
         "non-finite Jacobian entry"
     );
+
+    // the structured Jacobian the integrator uses (lower half: [da/dq, da/dv])
+    let mut sj = vec![0.0; n * n];
+    c.bench_function("jacobian_structured_robot_16x5", |b| {
+        b.iter(|| {
+            assert!(ode.jacobian(black_box(t), black_box(&y), &mut sj));
+            black_box(&sj);
+        })
+    });
+    let half = n / 2;
+    let worst = (half * n..n * n)
+        .map(|i| (sj[i] - jac[i]).abs())
+        .fold(0.0f64, f64::max);
+    eprintln!("structured vs dense Jacobian: largest difference in the lower half {worst:.3e}");
 }
 
 /// Benchmark one whole run of a built model from `y0`.

@@ -6,6 +6,8 @@
 //! - [`scenario`]: the robot described by data (JSON), validated and built.
 //! - [`model`]: the equations of motion M(q) q_ddot = f(q, q_dot, t) (eq. 5, 6) with
 //!   prescribed coordinates eliminated and a block-elimination solve.
+//! - [`jacobian`]: the structured (coloured, inverse-dynamics) Jacobian for the
+//!   integrator.
 //! - [`radau`]: the three-stage Radau IIA integrator (order 5, L-stable).
 //! - [`sim`]: running a scenario, samples and the run report.
 //! - [`profile`]: prescribed functions of time.
@@ -18,6 +20,7 @@
 //! measurements behind its linear algebra).
 
 pub mod error;
+pub mod jacobian;
 pub mod model;
 pub mod profile;
 pub mod radau;

@@ -193,10 +193,19 @@ pub struct Workspace {
     trig: Vec<(f64, f64)>,
     acc: Vec<[f64; 2]>,
     schur: Vec<f64>,
+    schur_piv: Vec<usize>,
     rhs_b: Vec<f64>,
     col: Vec<f64>,
-    piv: Vec<usize>,
-    jp0: (Vec<f64>, Vec<f64>),
+    // per bristle: Jacobians of its attachment point over the body coordinates
+    jpx: Vec<Vec<f64>>,
+    jpy: Vec<Vec<f64>>,
+    // generalised forces on the body coordinates, split by origin: segments, joints
+    // and external forces (`fb_seg`, with the segments' own mass block `mbb_seg`), and
+    // each bristle (`fb_br`); the structured Jacobian differences them separately
+    fb_seg: Vec<f64>,
+    mbb_seg: Vec<f64>,
+    fb_br: Vec<Vec<f64>>,
+    nonzero: Vec<bool>,
     /// Tip forces of the last evaluation.
     pub tips: Vec<TipForces>,
 }
@@ -246,10 +255,10 @@ fn cholesky_solve(l: &[f64], n: usize, b: &mut [f64]) {
     }
 }
 
-/// Solve a small dense system in place (partial pivoting). Returns false if singular.
-fn lu_solve(a: &mut [f64], n: usize, b: &mut [f64], piv: &mut Vec<usize>) -> bool {
+/// LU factorisation in place with partial pivoting (row-major n x n); `piv[k]` is the
+/// row swapped with row k at step k. Returns false if singular.
+fn lu_factor(a: &mut [f64], n: usize, piv: &mut Vec<usize>) -> bool {
     piv.clear();
-    piv.extend(0..n);
     for k in 0..n {
         let mut p = k;
         for i in (k + 1)..n {
@@ -257,21 +266,32 @@ fn lu_solve(a: &mut [f64], n: usize, b: &mut [f64], piv: &mut Vec<usize>) -> boo
                 p = i;
             }
         }
-        if a[p * n + k] == 0.0 {
+        piv.push(p);
+        if a[p * n + k] == 0.0 || !a[p * n + k].is_finite() {
             return false;
         }
         if p != k {
             for j in 0..n {
                 a.swap(k * n + j, p * n + j);
             }
-            b.swap(k, p);
         }
         for i in (k + 1)..n {
             let f = a[i * n + k] / a[k * n + k];
-            for j in k..n {
+            a[i * n + k] = f;
+            for j in (k + 1)..n {
                 a[i * n + j] -= f * a[k * n + j];
             }
-            b[i] -= f * b[k];
+        }
+    }
+    true
+}
+
+/// Solve with the factors of [`lu_factor`], in place.
+fn lu_solve_factored(a: &[f64], n: usize, piv: &[usize], b: &mut [f64]) {
+    for k in 0..n {
+        b.swap(k, piv[k]);
+        for i in (k + 1)..n {
+            b[i] -= a[i * n + k] * b[k];
         }
     }
     for i in (0..n).rev() {
@@ -281,6 +301,14 @@ fn lu_solve(a: &mut [f64], n: usize, b: &mut [f64], piv: &mut Vec<usize>) -> boo
         }
         b[i] = s / a[i * n + i];
     }
+}
+
+/// Solve a small dense system in place (partial pivoting). Returns false if singular.
+fn lu_solve(a: &mut [f64], n: usize, b: &mut [f64], piv: &mut Vec<usize>) -> bool {
+    if !lu_factor(a, n, piv) {
+        return false;
+    }
+    lu_solve_factored(a, n, piv, b);
     true
 }
 
@@ -458,7 +486,7 @@ impl Model {
     }
 
     /// Generalised forces and mass-matrix blocks; then the block solve.
-    fn accelerations_full(
+    pub(crate) fn accelerations_full(
         &self,
         t: f64,
         q: &[f64],
@@ -467,6 +495,43 @@ impl Model {
         acc: &mut [f64],
         ws: &mut Workspace,
     ) -> bool {
+        self.assemble(t, q, qd, ws);
+        if !self.factor(ws) {
+            return false;
+        }
+        // right-hand side f_F - M_FP qdd_P, free-indexed, then M_FF acc = rhs
+        for (i, fi) in self.free_of.iter().enumerate() {
+            if let Some(fi) = *fi {
+                acc[fi] = ws.f[i];
+            }
+        }
+        let nb = self.n_body();
+        if self.free_body.len() < nb {
+            let prescribed = (0..nb).filter(|&b| self.free_of[b].is_none());
+            for &a in &self.free_body {
+                let fa = self.free_of[a].unwrap();
+                for b in prescribed.clone() {
+                    acc[fa] -= ws.mbb[a * nb + b] * qdd_p[b];
+                }
+            }
+            for (k, br) in self.bristles.iter().enumerate() {
+                let n = br.chain.n_links;
+                let f0 = self.free_of[br.offset].unwrap();
+                for j in 0..n {
+                    for b in prescribed.clone() {
+                        acc[f0 + j] -= ws.mbk[k][b * n + j] * qdd_p[b];
+                    }
+                }
+            }
+        }
+        self.solve_free(ws, acc);
+        true
+    }
+
+    /// The generalised forces `ws.f` (all coordinates) and the mass-matrix blocks
+    /// (`mbb`, and per bristle `mkk`, `mbk`) at (t, q, q_dot), with the body forces also
+    /// kept by origin (`fb_seg`/`mbb_seg`, `fb_br`) for [`Model::residual_parts`].
+    pub(crate) fn assemble(&self, t: f64, q: &[f64], qd: &[f64], ws: &mut Workspace) {
         let nb = self.n_body();
         let nc = self.coords.len();
         let g = self.gravity_m_s2;
@@ -501,6 +566,10 @@ impl Model {
                 ws.f[i] += p.eval(t).value * s;
             }
         }
+        ws.fb_seg.clear();
+        ws.fb_seg.extend_from_slice(&ws.f[..nb]);
+        ws.mbb_seg.clear();
+        ws.mbb_seg.extend_from_slice(&ws.mbb);
 
         // Bristles.
         let nbr = self.bristles.len();
@@ -509,8 +578,9 @@ impl Model {
         ws.g.resize(nbr, Vec::new());
         ws.h.resize(nbr, Vec::new());
         ws.tips.resize(nbr, TipForces::default());
-        ws.jp0.0.resize(nb, 0.0);
-        ws.jp0.1.resize(nb, 0.0);
+        ws.jpx.resize(nbr, Vec::new());
+        ws.jpy.resize(nbr, Vec::new());
+        ws.fb_br.resize(nbr, Vec::new());
         for (k, br) in self.bristles.iter().enumerate() {
             let n = br.chain.n_links;
             let l = br.chain.link_length_m;
@@ -523,7 +593,9 @@ impl Model {
             let rb = rot(p.psi, br.anchor_m);
             let perp = [-rb[1], rb[0]];
             let p0 = [p.r[0] + rb[0], p.r[1] + rb[1]];
-            let (jx, jy) = (&mut ws.jp0.0, &mut ws.jp0.1);
+            let (jx, jy) = (&mut ws.jpx[k], &mut ws.jpy[k]);
+            jx.resize(nb, 0.0);
+            jy.resize(nb, 0.0);
             let mut v0 = [0.0, 0.0];
             for a in 0..nb {
                 jx[a] = p.jx[a] + perp[0] * p.jpsi[a];
@@ -631,9 +703,12 @@ impl Model {
             }
             // the same on the body coordinates through the attachment point
             let sum_acc = suffix;
+            let fb = &mut ws.fb_br[k];
+            fb.clear();
             for a in 0..nb {
-                f[a] +=
-                    jx[a] * (-m * sum_acc[0] + fe[0]) + jy[a] * (-m * sum_acc[1] - nm * g + fe[1]);
+                fb.push(
+                    jx[a] * (-m * sum_acc[0] + fe[0]) + jy[a] * (-m * sum_acc[1] - nm * g + fe[1]),
+                );
             }
             // springs and dampers (relative rotations)
             let psi_s = p.psi;
@@ -651,34 +726,26 @@ impl Model {
                 f[br.offset + i] -= torque;
                 if i == 0 {
                     for a in 0..nb {
-                        f[a] -= torque * side * p.jpsi[a];
+                        fb[a] -= torque * side * p.jpsi[a];
                     }
                 } else {
                     f[br.offset + i - 1] += torque;
                 }
             }
+            for a in 0..nb {
+                f[a] += fb[a];
+            }
         }
         ws.poses = poses;
-        self.solve(qdd_p, acc, ws)
     }
 
-    /// Block elimination: bristle blocks by Cholesky, Schur complement on free body coordinates.
-    fn solve(&self, qdd_p: &[f64], acc: &mut [f64], ws: &mut Workspace) -> bool {
+    /// Factorise M_FF after [`Model::assemble`] by block elimination: each bristle block
+    /// by Cholesky (in place in `mkk`), `G_k = M_kk^-1 M_k,bF`, and the Schur complement
+    /// `S = M_bF,bF - sum_k M_bF,k G_k` by LU. Returns false if M_FF is singular.
+    pub(crate) fn factor(&self, ws: &mut Workspace) -> bool {
         let nb = self.n_body();
         let bfree = &self.free_body;
         let nbf = bfree.len();
-        // prescribed body accelerations move to the right-hand side
-        let mut rhs_b: Vec<f64> = std::mem::take(&mut ws.rhs_b);
-        rhs_b.clear();
-        for &a in bfree {
-            let mut r = ws.f[a];
-            for b in 0..nb {
-                if self.free_of[b].is_none() {
-                    r -= ws.mbb[a * nb + b] * qdd_p[b];
-                }
-            }
-            rhs_b.push(r);
-        }
         let mut schur = std::mem::take(&mut ws.schur);
         schur.clear();
         for &a in bfree {
@@ -686,26 +753,15 @@ impl Model {
                 schur.push(ws.mbb[a * nb + b]);
             }
         }
+        let mut ok = true;
         for (k, br) in self.bristles.iter().enumerate() {
             let n = br.chain.n_links;
             let mkk = &mut ws.mkk[k];
             if !cholesky_in_place(mkk, n) {
-                return false;
+                ok = false;
+                break;
             }
             let mbk = &ws.mbk[k];
-            // h = D^-1 (f_k - M_kb,P qdd_P)
-            let h = &mut ws.h[k];
-            h.clear();
-            for j in 0..n {
-                let mut r = ws.f[br.offset + j];
-                for b in 0..nb {
-                    if self.free_of[b].is_none() {
-                        r -= mbk[b * n + j] * qdd_p[b];
-                    }
-                }
-                h.push(r);
-            }
-            cholesky_solve(mkk, n, h);
             // G = D^-1 M_k,bF (n x nbf), column by column
             let gk = &mut ws.g[k];
             gk.clear();
@@ -713,50 +769,127 @@ impl Model {
             let col = &mut ws.col;
             col.resize(n, 0.0);
             for (c, &b) in bfree.iter().enumerate() {
-                for j in 0..n {
-                    col[j] = mbk[b * n + j];
-                }
+                col.copy_from_slice(&mbk[b * n..(b + 1) * n]);
                 cholesky_solve(mkk, n, col);
                 for j in 0..n {
                     gk[j * nbf + c] = col[j];
                 }
             }
             for (r, &a) in bfree.iter().enumerate() {
-                let mut s = 0.0;
-                for j in 0..n {
-                    s += mbk[a * n + j] * h[j];
-                }
-                rhs_b[r] -= s;
+                let row = &mbk[a * n..(a + 1) * n];
                 for c in 0..nbf {
                     let mut s = 0.0;
                     for j in 0..n {
-                        s += mbk[a * n + j] * gk[j * nbf + c];
+                        s += row[j] * gk[j * nbf + c];
                     }
                     schur[r * nbf + c] -= s;
                 }
             }
         }
-        // rhs_b becomes the free body accelerations
-        if nbf > 0 && !lu_solve(&mut schur, nbf, &mut rhs_b, &mut ws.piv) {
-            return false;
+        ok = ok && (nbf == 0 || lu_factor(&mut schur, nbf, &mut ws.schur_piv));
+        ws.schur = schur;
+        ok
+    }
+
+    /// Solve `M_FF x = b` in place (free-indexed) with the factors of [`Model::factor`].
+    /// Bristle blocks of `b` that are zero are skipped (the Jacobian's columns are sparse).
+    pub(crate) fn solve_free(&self, ws: &mut Workspace, x: &mut [f64]) {
+        let bfree = &self.free_body;
+        let nbf = bfree.len();
+        let mut rhs_b = std::mem::take(&mut ws.rhs_b);
+        rhs_b.clear();
+        rhs_b.extend(bfree.iter().map(|&a| x[self.free_of[a].unwrap()]));
+        let nbr = self.bristles.len();
+        ws.h.resize(nbr, Vec::new());
+        ws.nonzero.resize(nbr, false);
+        for (k, br) in self.bristles.iter().enumerate() {
+            let n = br.chain.n_links;
+            let f0 = self.free_of[br.offset].unwrap();
+            let h = &mut ws.h[k];
+            h.clear();
+            h.extend_from_slice(&x[f0..f0 + n]);
+            let nz = h.iter().any(|v| *v != 0.0);
+            ws.nonzero[k] = nz;
+            if !nz {
+                continue;
+            }
+            // h = D^-1 b_k, then b_b -= M_bF,k h
+            cholesky_solve(&ws.mkk[k], n, h);
+            let mbk = &ws.mbk[k];
+            for (r, &a) in bfree.iter().enumerate() {
+                let row = &mbk[a * n..(a + 1) * n];
+                rhs_b[r] -= row.iter().zip(h.iter()).map(|(m, h)| m * h).sum::<f64>();
+            }
         }
-        let a_b = &rhs_b;
+        if nbf > 0 {
+            lu_solve_factored(&ws.schur, nbf, &ws.schur_piv, &mut rhs_b);
+        }
         for (r, &a) in bfree.iter().enumerate() {
-            acc[self.free_of[a].unwrap()] = a_b[r];
+            x[self.free_of[a].unwrap()] = rhs_b[r];
         }
         for (k, br) in self.bristles.iter().enumerate() {
             let n = br.chain.n_links;
+            let f0 = self.free_of[br.offset].unwrap();
+            let gk = &ws.g[k];
+            let h = &ws.h[k];
             for j in 0..n {
-                let mut v = ws.h[k][j];
+                let mut v = if ws.nonzero[k] { h[j] } else { 0.0 };
+                let g = &gk[j * nbf..(j + 1) * nbf];
                 for c in 0..nbf {
-                    v -= ws.g[k][j * nbf + c] * a_b[c];
+                    v -= g[c] * rhs_b[c];
                 }
-                acc[self.free_of[br.offset + j].unwrap()] = v;
+                x[f0 + j] = v;
             }
         }
         ws.rhs_b = rhs_b;
-        ws.schur = schur;
-        true
+    }
+
+    /// The residual `r = f - M q_ddot` of the equations of motion at the accelerations
+    /// `qdd` (all coordinates), after [`Model::assemble`], split by origin so that
+    /// columns of its Jacobian can be differenced in groups: `link[i]` for every bristle
+    /// coordinate `i` (body entries untouched), and `body[(p) * nb + a]` for body row
+    /// `a` with `p = 0` the segments, joints and external forces and `p = k + 1`
+    /// bristle `k`. Each bristle's entries depend only on its own link coordinates and
+    /// the body coordinates.
+    pub(crate) fn residual_parts(
+        &self,
+        ws: &Workspace,
+        qdd: &[f64],
+        link: &mut [f64],
+        body: &mut [f64],
+    ) {
+        let nb = self.n_body();
+        let qb = &qdd[..nb];
+        for a in 0..nb {
+            let m = &ws.mbb_seg[a * nb..(a + 1) * nb];
+            body[a] = ws.fb_seg[a] - m.iter().zip(qb).map(|(m, q)| m * q).sum::<f64>();
+        }
+        for (k, br) in self.bristles.iter().enumerate() {
+            let n = br.chain.n_links;
+            let nm = n as f64 * br.chain.link_mass_kg;
+            let qk = &qdd[br.offset..br.offset + n];
+            let (jx, jy) = (&ws.jpx[k], &ws.jpy[k]);
+            let ax: f64 = jx.iter().zip(qb).map(|(j, q)| j * q).sum();
+            let ay: f64 = jy.iter().zip(qb).map(|(j, q)| j * q).sum();
+            let mbk = &ws.mbk[k];
+            let mkk = &ws.mkk[k];
+            let out = &mut body[(k + 1) * nb..(k + 2) * nb];
+            for a in 0..nb {
+                let row = &mbk[a * n..(a + 1) * n];
+                out[a] = ws.fb_br[k][a]
+                    - nm * (jx[a] * ax + jy[a] * ay)
+                    - row.iter().zip(qk).map(|(m, q)| m * q).sum::<f64>();
+            }
+            for j in 0..n {
+                let mut r = ws.f[br.offset + j];
+                for a in 0..nb {
+                    r -= mbk[a * n + j] * qb[a];
+                }
+                let row = &mkk[j * n..(j + 1) * n];
+                r -= row.iter().zip(qk).map(|(m, q)| m * q).sum::<f64>();
+                link[br.offset + j] = r;
+            }
+        }
     }
 
     /// Kinetic energy 1/2 q_dot^T M q_dot and potential energy (gravity, springs,

@@ -138,6 +138,14 @@ pub trait OdeSystem {
     fn jacobian(&mut self, _t: f64, _y: &[f64], _jac: &mut [f64]) -> bool {
         false
     }
+    /// `Some(m)` if the system is second order in first-order form: `dim() = 2m`, the
+    /// state is positions then velocities, and `f_i(t, y) = y_(m+i)` exactly for `i < m`.
+    /// The Jacobian is then `[[0, I], [A, B]]`; the integrator factorises `m x m`
+    /// matrices instead of `2m x 2m` ones and reads only the last `m` rows of `jac`
+    /// (an analytic [`OdeSystem::jacobian`] need not fill the first `m`). Default `None`.
+    fn second_order_half(&self) -> Option<usize> {
+        None
+    }
 }
 
 /// Settings of the Radau IIA integrator.
@@ -450,8 +458,22 @@ impl Coeffs {
 
 /// LU factorisations of `gamma/h - J` (real) and `(alpha + i beta)/h - J` (complex),
 /// with all faer workspace allocated up front.
+///
+/// For a second-order system ([`OdeSystem::second_order_half`] = `Some(m)`, so
+/// `J = [[0, I], [A, B]]` with `m x m` blocks) the `2m x 2m` systems are reduced to
+/// `m x m` ones, as RADAU5 does for its `M1 > 0` case: `(lambda - J) (x1, x2) = (r1, r2)`
+/// is `x1 = (r1 + x2) / lambda` with `(lambda - B - A / lambda) x2 = r2 + A r1 / lambda`.
+/// That is exact (no approximation of `J`), and it cuts each factorisation by 8x.
 struct Linear {
+    /// Dimension of the factorised matrices (`m` when reduced, else `n`).
     n: usize,
+    /// `Some(m)` for the reduced second-order form.
+    half: Option<usize>,
+    /// The block `A = df_v/dq` (row-major `m x m`) kept for the right-hand sides.
+    a_blk: Vec<f64>,
+    fac1: f64,
+    lam: c64,
+    rbuf: Vec<f64>,
     e1: Mat<f64>,
     p1: Vec<usize>,
     p1_inv: Vec<usize>,
@@ -466,9 +488,19 @@ struct Linear {
 }
 
 impl Linear {
-    fn new(n: usize) -> Self {
+    fn new(n_states: usize, half: Option<usize>) -> Self {
+        let n = half.unwrap_or(n_states);
         Self {
             n,
+            half,
+            a_blk: if half.is_some() {
+                vec![0.0; n * n]
+            } else {
+                Vec::new()
+            },
+            fac1: 0.0,
+            lam: c64::new(0.0, 0.0),
+            rbuf: vec![0.0; n],
             e1: Mat::zeros(n, n),
             p1: vec![0; n],
             p1_inv: vec![0; n],
@@ -493,21 +525,49 @@ impl Linear {
         }
     }
 
-    /// Form and factorise both iteration matrices from the row-major Jacobian.
+    /// Form and factorise both iteration matrices from the row-major Jacobian
+    /// (`n_states x n_states`; in the second-order form only its last `m` rows are read).
     /// Returns false if either is (numerically) singular.
     fn decompose(&mut self, jac: &[f64], fac1: f64, alphn: f64, betan: f64) -> bool {
         let n = self.n;
-        for j in 0..n {
-            let col = self.e1.col_as_slice_mut(j);
-            for (i, c) in col.iter_mut().enumerate() {
-                *c = -jac[i * n + j];
+        self.fac1 = fac1;
+        self.lam = c64::new(alphn, betan);
+        match self.half {
+            None => {
+                for j in 0..n {
+                    let col = self.e1.col_as_slice_mut(j);
+                    for (i, c) in col.iter_mut().enumerate() {
+                        *c = -jac[i * n + j];
+                    }
+                    col[j] += fac1;
+                    let col = self.e2.col_as_slice_mut(j);
+                    for (i, c) in col.iter_mut().enumerate() {
+                        *c = c64::new(-jac[i * n + j], 0.0);
+                    }
+                    col[j] = c64::new(col[j].re + alphn, betan);
+                }
             }
-            col[j] += fac1;
-            let col = self.e2.col_as_slice_mut(j);
-            for (i, c) in col.iter_mut().enumerate() {
-                *c = c64::new(-jac[i * n + j], 0.0);
+            Some(m) => {
+                // rows m.. of the 2m x 2m Jacobian: [A | B]
+                let row = |i: usize| &jac[(m + i) * 2 * m..(m + i + 1) * 2 * m];
+                for i in 0..m {
+                    self.a_blk[i * m..(i + 1) * m].copy_from_slice(&row(i)[..m]);
+                }
+                let inv1 = 1.0 / fac1;
+                let inv2 = self.lam.inv();
+                for j in 0..m {
+                    let col = self.e1.col_as_slice_mut(j);
+                    for (i, c) in col.iter_mut().enumerate() {
+                        *c = -row(i)[m + j] - self.a_blk[i * m + j] * inv1;
+                    }
+                    col[j] += fac1;
+                    let col = self.e2.col_as_slice_mut(j);
+                    for (i, c) in col.iter_mut().enumerate() {
+                        *c = c64::new(-row(i)[m + j], 0.0) - inv2 * self.a_blk[i * m + j];
+                    }
+                    col[j] += self.lam;
+                }
             }
-            col[j] = c64::new(col[j].re + alphn, betan);
         }
         factor::lu_in_place(
             self.e1.as_mut(),
@@ -536,25 +596,68 @@ impl Linear {
         })
     }
 
+    /// `A r` for the reduced form, into `self.rbuf`.
+    fn a_times(&mut self, r: &[f64]) {
+        let m = self.n;
+        for i in 0..m {
+            let a = &self.a_blk[i * m..(i + 1) * m];
+            self.rbuf[i] = a.iter().zip(r).map(|(a, r)| a * r).sum();
+        }
+    }
+
     /// Solve `(gamma/h - J) x = b` in place.
     fn solve_real(&mut self, x: &mut [f64]) {
         let n = self.n;
+        let (target, half) = match self.half {
+            None => (&mut x[..], None),
+            Some(m) => {
+                let (r1, r2) = x.split_at_mut(m);
+                self.a_times(r1);
+                let inv1 = 1.0 / self.fac1;
+                for (r, a) in r2.iter_mut().zip(&self.rbuf) {
+                    *r += a * inv1;
+                }
+                (r2, Some(inv1))
+            }
+        };
         solve::solve_in_place_with_conj(
             self.e1.as_ref(),
             self.e1.as_ref(),
             PermRef::new_checked(&self.p1, &self.p1_inv, n),
             Conj::No,
-            MatMut::from_column_major_slice_mut(x, n, 1),
+            MatMut::from_column_major_slice_mut(target, n, 1),
             Par::Seq,
             MemStack::new(&mut self.solve_mem1),
         );
+        if let Some(inv1) = half {
+            let (x1, x2) = x.split_at_mut(n);
+            for (a, b) in x1.iter_mut().zip(x2.iter()) {
+                *a = (*a + b) * inv1;
+            }
+        }
     }
 
     /// Solve `((alpha + i beta)/h - J) (re + i im) = b` in place.
     fn solve_complex(&mut self, re: &mut [f64], im: &mut [f64]) {
         let n = self.n;
-        for ((c, r), i) in self.cbuf.iter_mut().zip(re.iter()).zip(im.iter()) {
-            *c = c64::new(*r, *i);
+        match self.half {
+            None => {
+                for ((c, r), i) in self.cbuf.iter_mut().zip(re.iter()).zip(im.iter()) {
+                    *c = c64::new(*r, *i);
+                }
+            }
+            Some(m) => {
+                let inv = self.lam.inv();
+                // A r1 / lambda, real and imaginary parts of r1 separately
+                self.a_times(&re[..m]);
+                for (c, (a, r)) in self.cbuf.iter_mut().zip(self.rbuf.iter().zip(&re[m..])) {
+                    *c = c64::new(*r, 0.0) + inv * *a;
+                }
+                self.a_times(&im[..m]);
+                for (c, (a, i)) in self.cbuf.iter_mut().zip(self.rbuf.iter().zip(&im[m..])) {
+                    *c += c64::new(0.0, *i) + inv * c64::new(0.0, *a);
+                }
+            }
         }
         solve::solve_in_place_with_conj(
             self.e2.as_ref(),
@@ -565,9 +668,23 @@ impl Linear {
             Par::Seq,
             MemStack::new(&mut self.solve_mem2),
         );
-        for ((c, r), i) in self.cbuf.iter().zip(re.iter_mut()).zip(im.iter_mut()) {
-            *r = c.re;
-            *i = c.im;
+        match self.half {
+            None => {
+                for ((c, r), i) in self.cbuf.iter().zip(re.iter_mut()).zip(im.iter_mut()) {
+                    *r = c.re;
+                    *i = c.im;
+                }
+            }
+            Some(m) => {
+                let inv = self.lam.inv();
+                for (i, c) in self.cbuf.iter().enumerate() {
+                    let x1 = (c64::new(re[i], im[i]) + c) * inv;
+                    re[i] = x1.re;
+                    im[i] = x1.im;
+                    re[m + i] = c.re;
+                    im[m + i] = c.im;
+                }
+            }
         }
     }
 }
@@ -619,7 +736,7 @@ fn error_norm(v: &[f64], scal: &[f64]) -> f64 {
 }
 
 impl Work {
-    fn new(n: usize, settings: &RadauSettings) -> Self {
+    fn new(n: usize, half: Option<usize>, settings: &RadauSettings) -> Self {
         // RADAU5's tolerance transformation (global error ~ rtol).
         let rtol = 0.1 * settings.rtol.powf(2.0 / 3.0);
         let ratio = rtol / settings.rtol;
@@ -653,7 +770,7 @@ impl Work {
             ftmp: v(),
             ysample: v(),
             jac: vec![0.0; n * n],
-            lin: Linear::new(n),
+            lin: Linear::new(n, half),
         }
     }
 
@@ -688,7 +805,12 @@ impl Work {
             stats.rhs_evals += n;
             stats.jacobian_rhs_evals += n;
         }
-        if all_finite(&self.jac) {
+        // in the second-order form the first m rows are never read
+        let read = match self.lin.half {
+            Some(m) => &self.jac[m * n..],
+            None => &self.jac[..],
+        };
+        if all_finite(read) {
             Ok(())
         } else {
             Err(IntegrationError::NonFinite { t })
@@ -830,6 +952,14 @@ pub fn integrate<S: OdeSystem>(
     if let Err(e) = settings.validate(n) {
         return Err(early(e));
     }
+    if let Some(m) = sys.second_order_half() {
+        if 2 * m != n || m == 0 {
+            return Err(early(invalid(
+                "second_order_half",
+                format!("must be half the state dimension {n}, got {m}"),
+            )));
+        }
+    }
     if !t0.is_finite() || !t_end.is_finite() || t_end < t0 {
         return Err(early(invalid(
             "t_end",
@@ -846,7 +976,8 @@ pub fn integrate<S: OdeSystem>(
     }
 
     let k = Coeffs::new();
-    let mut w = Work::new(n, settings);
+    let half = sys.second_order_half();
+    let mut w = Work::new(n, half, settings);
     let mut stats = IntegrationStats::default();
     let mut t = t0;
     let mut y = y0.to_vec();
@@ -1465,6 +1596,155 @@ mod tests {
                 < sol.stats.steps + sol.stats.rejected_steps + sol.stats.newton_failures
         );
         assert!(sol.stats.min_step_taken > 0.0 && sol.stats.min_step_taken < 1e-5);
+    }
+
+    /// Three masses on stiff nonlinear springs with damping (second order, m = 3), to
+    /// compare the reduced `m x m` linear algebra against the full `2m x 2m` one.
+    struct StiffTrio {
+        declare_second_order: bool,
+        analytic: bool,
+    }
+
+    impl OdeSystem for StiffTrio {
+        fn dim(&self) -> usize {
+            6
+        }
+        fn rhs(&mut self, _t: f64, y: &[f64], dy: &mut [f64]) {
+            let (x, v) = y.split_at(3);
+            dy[..3].copy_from_slice(v);
+            // springs: wall-x0, x0-x1, x1-x2 with k (1 + s^2); dampers on each mass
+            let k = [1e6, 3e5, 1e4];
+            let s = [x[0], x[1] - x[0], x[2] - x[1]];
+            let f: Vec<f64> = (0..3).map(|i| k[i] * s[i] * (1.0 + s[i] * s[i])).collect();
+            dy[3] = -f[0] + f[1] - 20.0 * v[0];
+            dy[4] = -f[1] + f[2] - 5.0 * v[1] * (1.0 + v[1] * v[1]);
+            dy[5] = -f[2] - 0.1 * v[2];
+        }
+        fn jacobian(&mut self, _t: f64, y: &[f64], jac: &mut [f64]) -> bool {
+            if !self.analytic {
+                return false;
+            }
+            let (x, v) = y.split_at(3);
+            let k = [1e6, 3e5, 1e4];
+            let s = [x[0], x[1] - x[0], x[2] - x[1]];
+            let d: Vec<f64> = (0..3).map(|i| k[i] * (1.0 + 3.0 * s[i] * s[i])).collect();
+            // only rows 3..6 are read in the second-order form: poison the first three
+            let top = if self.declare_second_order {
+                f64::NAN
+            } else {
+                0.0
+            };
+            jac[..18].fill(top);
+            if !self.declare_second_order {
+                for i in 0..3 {
+                    jac[i * 6 + 3 + i] = 1.0;
+                }
+            }
+            jac[18..].fill(0.0);
+            let row = |i: usize, j: usize| (3 + i) * 6 + j;
+            jac[row(0, 0)] = -d[0] - d[1];
+            jac[row(0, 1)] = d[1];
+            jac[row(1, 0)] = d[1];
+            jac[row(1, 1)] = -d[1] - d[2];
+            jac[row(1, 2)] = d[2];
+            jac[row(2, 1)] = d[2];
+            jac[row(2, 2)] = -d[2];
+            jac[row(0, 3)] = -20.0;
+            jac[row(1, 4)] = -5.0 * (1.0 + 3.0 * v[1] * v[1]);
+            jac[row(2, 5)] = -0.1;
+            true
+        }
+        fn second_order_half(&self) -> Option<usize> {
+            self.declare_second_order.then_some(3)
+        }
+    }
+
+    #[test]
+    fn second_order_reduction_matches_full_linear_algebra() {
+        let y0 = [0.01, -0.02, 0.05, 0.0, 3.0, -1.0];
+        for analytic in [false, true] {
+            let mut full = StiffTrio {
+                declare_second_order: false,
+                analytic,
+            };
+            let mut reduced = StiffTrio {
+                declare_second_order: true,
+                analytic,
+            };
+            let settings = tol(1e-7, 1e-10);
+            let a = run(&mut full, &y0, 0.5, &settings).unwrap();
+            let b = run(&mut reduced, &y0, 0.5, &settings).unwrap();
+            // The same linear systems solved two ways; round-off flips a few of the
+            // controller's decisions over thousands of steps, nothing more.
+            let (sa, sb) = (a.stats.steps as f64, b.stats.steps as f64);
+            assert!((sa - sb).abs() < 0.01 * sa, "steps {sa} vs {sb}");
+            assert!(
+                a.stats.steps > 50,
+                "the problem must be stiff enough to test"
+            );
+            for i in 0..6 {
+                let scale = a.y[i].abs().max(1e-3);
+                assert!(
+                    (a.y[i] - b.y[i]).abs() < 1e-6 * scale,
+                    "analytic {analytic} component {i}: full {} reduced {}",
+                    a.y[i],
+                    b.y[i]
+                );
+            }
+        }
+        // The reduced solves against the full ones on one matrix, to round-off.
+        let m = 4;
+        let n = 2 * m;
+        let mut jac = vec![0.0; n * n];
+        for i in 0..m {
+            jac[i * n + m + i] = 1.0;
+            for j in 0..n {
+                let x = ((i * 7 + j * 13) % 11) as f64 - 5.0;
+                jac[(m + i) * n + j] = 1e4 * x + if j == i { -3e5 } else { 0.0 };
+            }
+        }
+        let (fac1, alphn, betan) = (2e3, 1.5e3, 9e2);
+        let mut full = Linear::new(n, None);
+        let mut red = Linear::new(n, Some(m));
+        assert!(full.decompose(&jac, fac1, alphn, betan));
+        assert!(red.decompose(&jac, fac1, alphn, betan));
+        let b: Vec<f64> = (0..n).map(|i| (i as f64 * 0.7).sin()).collect();
+        let c: Vec<f64> = (0..n).map(|i| (i as f64 * 1.3).cos()).collect();
+        let (mut x1, mut x2) = (b.clone(), b.clone());
+        full.solve_real(&mut x1);
+        red.solve_real(&mut x2);
+        let (mut re1, mut im1, mut re2, mut im2) = (b.clone(), c.clone(), b.clone(), c.clone());
+        full.solve_complex(&mut re1, &mut im1);
+        red.solve_complex(&mut re2, &mut im2);
+        for (u, v) in [(&x1, &x2), (&re1, &re2), (&im1, &im2)] {
+            for i in 0..n {
+                assert!(
+                    (u[i] - v[i]).abs() <= 1e-12 * u.iter().fold(0.0f64, |a, x| a.max(x.abs())),
+                    "entry {i}: full {} reduced {}",
+                    u[i],
+                    v[i]
+                );
+            }
+        }
+        // A wrong half size is refused.
+        struct Wrong;
+        impl OdeSystem for Wrong {
+            fn dim(&self) -> usize {
+                3
+            }
+            fn rhs(&mut self, _t: f64, _y: &[f64], dy: &mut [f64]) {
+                dy.fill(0.0);
+            }
+            fn second_order_half(&self) -> Option<usize> {
+                Some(1)
+            }
+        }
+        let e = run(&mut Wrong, &[0.0; 3], 1.0, &tol(1e-6, 1e-9)).unwrap_err();
+        assert!(
+            e.error.to_string().contains("second_order_half"),
+            "{}",
+            e.error
+        );
     }
 
     #[test]

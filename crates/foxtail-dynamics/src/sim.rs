@@ -5,6 +5,7 @@ use std::time::Instant;
 
 use serde::Serialize;
 
+use crate::jacobian::StructuredJacobian;
 use crate::model::{Model, TipForces, Workspace};
 use crate::radau::{integrate, Control, IntegrationStats, OdeSystem, RadauSettings};
 use crate::scenario::{SimulationConfig, SteadySlideStop};
@@ -18,6 +19,10 @@ pub struct RobotOde<'a> {
     acc: Vec<f64>,
     /// Set when the mass matrix was singular in an evaluation.
     pub singular: bool,
+    /// Use the structured Jacobian (default); false hands the integrator a dense
+    /// finite-difference one (for comparisons).
+    pub structured_jacobian: bool,
+    sj: StructuredJacobian,
 }
 
 impl<'a> RobotOde<'a> {
@@ -28,6 +33,8 @@ impl<'a> RobotOde<'a> {
             ws: Workspace::default(),
             acc: vec![0.0; model.n_free()],
             singular: false,
+            structured_jacobian: true,
+            sj: StructuredJacobian::default(),
         }
     }
 
@@ -53,6 +60,23 @@ impl OdeSystem for RobotOde<'_> {
         }
         dy[..nf].copy_from_slice(&y[nf..2 * nf]);
         dy[nf..2 * nf].copy_from_slice(&self.acc);
+    }
+
+    fn jacobian(&mut self, t: f64, y: &[f64], jac: &mut [f64]) -> bool {
+        if !self.structured_jacobian {
+            return false;
+        }
+        if !self.sj.evaluate(self.model, t, y, jac) {
+            // singular mass matrix: the integrator reports the non-finite Jacobian
+            self.singular = true;
+            let nf = self.model.n_free();
+            jac[nf * 2 * nf..].fill(f64::NAN);
+        }
+        true
+    }
+
+    fn second_order_half(&self) -> Option<usize> {
+        Some(self.model.n_free())
     }
 }
 

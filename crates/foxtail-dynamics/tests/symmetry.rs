@@ -38,7 +38,12 @@ fn mirror_symmetric_robot_stays_centred() {
         .iter()
         .map(|s| (s.segments[0][1] - 17e-3).abs())
         .fold(0.0f64, f64::max);
-    assert!(max_off < 1e-8, "body left the centre line by {max_off} m");
+    // Round-off and Newton's stopping test are not mirror-symmetric (forward
+    // differences step +delta in y), so the body may wander by a fraction of the
+    // integrator's error scale for y: rtol' |y| = 0.1 rtol^(2/3) 17 mm = 0.8 um at the
+    // default rtol 1e-5, of which Newton may leave 3 % per step. Allow a tenth of it;
+    // a real asymmetry (a sign slip on the upper side) moves the body by ~0.1 mm.
+    assert!(max_off < 1e-7, "body left the centre line by {max_off} m");
     // the bristles did press on both walls
     let n_low = run.samples.last().unwrap().tips[0].normal_force_n;
     let n_up = run.samples.last().unwrap().tips[1].normal_force_n;

@@ -1,0 +1,181 @@
+//! The structured Jacobian of the equations of motion, for the implicit integrator.
+//!
+//! The state is `y = (q_F, v_F)` with `q_F' = v_F` and `v_F' = a(q, v, t)`, so the
+//! Jacobian is `[[0, I], [da/dq, da/dv]]` and only the lower half needs work (the
+//! integrator's second-order form, [`crate::radau::OdeSystem::second_order_half`]).
+//!
+//! Differentiating `M(q) a = f(q, v, t)` at the current accelerations `a0` gives
+//! `M da/dy = d/dy [f(q, v, t) - M(q) a0]`: the Jacobian of the *residual*
+//! `r(y) = f - M a0` with the accelerations held fixed (inverse dynamics), followed by
+//! one solve with the already factorised `M` per column. The residual is block sparse:
+//! the rows of bristle `k` depend only on its own link coordinates and the body
+//! coordinates, and the body rows are sums of one term per bristle plus the segments'
+//! own term ([`Model::residual_parts`] keeps them apart). So the columns of link `j` of
+//! *every* bristle can be differenced together in one evaluation (a column colouring
+//! with as many colours as the longest bristle has links), and the body coordinates
+//! one at a time. For the 16-bristle x 5-link robot that is `2 (3 + 5) + 1 = 17`
+//! residual evaluations instead of the `166` right-hand-side evaluations of a dense
+//! finite-difference Jacobian, and each column's solve skips the bristle blocks it
+//! does not touch.
+//!
+//! Forward differences with the integrator's increments `sqrt(eps max(1e-5, |y_j|))`;
+//! the result agrees with the dense finite-difference Jacobian to its truncation error
+//! (tests/jacobian.rs).
+
+use crate::model::{Model, Workspace};
+
+/// Buffers for [`StructuredJacobian::evaluate`], reused across calls.
+#[derive(Debug, Clone, Default)]
+pub struct StructuredJacobian {
+    /// The base point: assembled and factorised.
+    base: Workspace,
+    /// Perturbed assemblies (never factorised).
+    pert: Workspace,
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    qdd_p: Vec<f64>,
+    /// Accelerations of every coordinate at the base point.
+    qdd: Vec<f64>,
+    acc: Vec<f64>,
+    /// Residual parts at the base point and at a perturbed one.
+    link0: Vec<f64>,
+    body0: Vec<f64>,
+    link1: Vec<f64>,
+    body1: Vec<f64>,
+    /// Column buffer (free-indexed).
+    col: Vec<f64>,
+}
+
+/// Forward-difference increment for a state value (as in the integrator).
+fn increment(y: f64) -> f64 {
+    (f64::EPSILON * y.abs().max(1e-5)).sqrt()
+}
+
+impl StructuredJacobian {
+    /// Fill rows `nf..2 nf` of the row-major `2 nf x 2 nf` Jacobian `jac` of the state
+    /// `y = (q_F, v_F)` at time `t` (`nf` = free coordinates). Rows `0..nf` are left
+    /// untouched (they are `[0, I]`). Returns false if the mass matrix is singular at
+    /// `y`.
+    pub fn evaluate(&mut self, model: &Model, t: f64, y: &[f64], jac: &mut [f64]) -> bool {
+        let nf = model.n_free();
+        let nc = model.n_coords();
+        let nb = model.n_body();
+        let nbr = model.bristles.len();
+        let ns = 2 * nf;
+        model.expand(t, y, &mut self.q, &mut self.qd, &mut self.qdd_p);
+        self.acc.resize(nf, 0.0);
+        if !model.accelerations_full(
+            t,
+            &self.q,
+            &self.qd,
+            &self.qdd_p,
+            &mut self.acc,
+            &mut self.base,
+        ) {
+            return false;
+        }
+        self.qdd.clear();
+        self.qdd.extend((0..nc).map(|i| match model.free_of[i] {
+            Some(fi) => self.acc[fi],
+            None => self.qdd_p[i],
+        }));
+        for v in [&mut self.link0, &mut self.link1] {
+            v.clear();
+            v.resize(nc, 0.0);
+        }
+        for v in [&mut self.body0, &mut self.body1] {
+            v.clear();
+            v.resize((nbr + 1) * nb, 0.0);
+        }
+        model.assemble(t, &self.q, &self.qd, &mut self.pert);
+        model.residual_parts(&self.pert, &self.qdd, &mut self.link0, &mut self.body0);
+
+        // the lower half of the Jacobian, first as dr/dy column by column (rows free);
+        // entries not written below are structural zeros (other bristles' rows)
+        let row = |i: usize| (nf + i) * ns;
+        jac[row(0)..].fill(0.0);
+        let body_total = |body: &[f64], a: usize| (0..=nbr).map(|p| body[p * nb + a]).sum::<f64>();
+        for half in 0..2 {
+            // body coordinates, one at a time: every row changes
+            for &a in &model.free_body {
+                let fa = model.free_of[a].unwrap();
+                let target = if half == 0 { &mut self.q } else { &mut self.qd };
+                let saved = target[a];
+                let delta = increment(saved);
+                target[a] = saved + delta;
+                model.assemble(t, &self.q, &self.qd, &mut self.pert);
+                model.residual_parts(&self.pert, &self.qdd, &mut self.link1, &mut self.body1);
+                let target = if half == 0 { &mut self.q } else { &mut self.qd };
+                target[a] = saved;
+                let c = half * nf + fa;
+                for &b in &model.free_body {
+                    let fb = model.free_of[b].unwrap();
+                    jac[row(fb) + c] =
+                        (body_total(&self.body1, b) - body_total(&self.body0, b)) / delta;
+                }
+                for br in &model.bristles {
+                    for j in 0..br.chain.n_links {
+                        let i = br.offset + j;
+                        let fi = model.free_of[i].unwrap();
+                        jac[row(fi) + c] = (self.link1[i] - self.link0[i]) / delta;
+                    }
+                }
+            }
+            // link j of every bristle at once: bristle k's residual rows and its body
+            // part see only its own link
+            let colours = model
+                .bristles
+                .iter()
+                .map(|b| b.chain.n_links)
+                .max()
+                .unwrap_or(0);
+            for j in 0..colours {
+                let target = if half == 0 { &mut self.q } else { &mut self.qd };
+                for br in model.bristles.iter().filter(|b| b.chain.n_links > j) {
+                    target[br.offset + j] += increment(target[br.offset + j]);
+                }
+                model.assemble(t, &self.q, &self.qd, &mut self.pert);
+                model.residual_parts(&self.pert, &self.qdd, &mut self.link1, &mut self.body1);
+                let (base, target) = if half == 0 {
+                    (y, &mut self.q)
+                } else {
+                    (&y[nf..], &mut self.qd)
+                };
+                for (k, br) in model.bristles.iter().enumerate() {
+                    let n = br.chain.n_links;
+                    if n <= j {
+                        continue;
+                    }
+                    let i = br.offset + j;
+                    let fi = model.free_of[i].unwrap();
+                    let saved = base[fi];
+                    let delta = target[i] - saved;
+                    target[i] = saved;
+                    let c = half * nf + fi;
+                    for &b in &model.free_body {
+                        let fb = model.free_of[b].unwrap();
+                        let p = (k + 1) * nb + b;
+                        jac[row(fb) + c] = (self.body1[p] - self.body0[p]) / delta;
+                    }
+                    let f0 = model.free_of[br.offset].unwrap();
+                    for (jj, ii) in (br.offset..br.offset + n).enumerate() {
+                        jac[row(f0 + jj) + c] = (self.link1[ii] - self.link0[ii]) / delta;
+                    }
+                }
+            }
+        }
+
+        // da/dy = M^-1 dr/dy, column by column with the base factorisation
+        self.col.resize(nf, 0.0);
+        for c in 0..ns {
+            for i in 0..nf {
+                self.col[i] = jac[row(i) + c];
+            }
+            model.solve_free(&mut self.base, &mut self.col);
+            for i in 0..nf {
+                jac[row(i) + c] = self.col[i];
+            }
+        }
+        true
+    }
+}
