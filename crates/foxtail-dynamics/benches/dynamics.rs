@@ -222,6 +222,8 @@ fn evaluations(c: &mut Criterion) {
 
     // the structured Jacobian the integrator uses (lower half: [da/dq, da/dv])
     let mut sj = vec![0.0; n * n];
+    // the dense one once more here: the filter may have skipped the benchmark above
+    fd_jacobian(&mut ode, t, &y, &fx, &mut ytmp, &mut ftmp, &mut jac);
     c.bench_function("jacobian_structured_robot_16x5", |b| {
         b.iter(|| {
             assert!(ode.jacobian(black_box(t), black_box(&y), &mut sj));
@@ -229,10 +231,23 @@ fn evaluations(c: &mut Criterion) {
         })
     });
     let half = n / 2;
-    let worst = (half * n..n * n)
-        .map(|i| (sj[i] - jac[i]).abs())
-        .fold(0.0f64, f64::max);
-    eprintln!("structured vs dense Jacobian: largest difference in the lower half {worst:.3e}");
+    // largest difference relative to its row's largest entry
+    let mut worst = (0.0f64, 0, 0);
+    for i in half..n {
+        let row = &jac[i * n..(i + 1) * n];
+        let scale = row.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+        for j in 0..n {
+            let e = (sj[i * n + j] - row[j]).abs() / scale;
+            if e > worst.0 {
+                worst = (e, i, j);
+            }
+        }
+    }
+    eprintln!(
+        "structured vs dense Jacobian: largest difference relative to the row's largest \
+         entry {:.3e} (row {}, column {})",
+        worst.0, worst.1, worst.2
+    );
 }
 
 /// Benchmark one whole run of a built model from `y0`.

@@ -42,8 +42,10 @@ pub struct StructuredJacobian {
     body0: Vec<f64>,
     link1: Vec<f64>,
     body1: Vec<f64>,
-    /// Column buffer (free-indexed).
-    col: Vec<f64>,
+    /// dr/dy column-major (`nf` rows per column), solved in place column by column.
+    cols: Vec<f64>,
+    /// The bristle whose rows a column touches (None: a body column, all rows).
+    owner: Vec<Option<usize>>,
 }
 
 /// Forward-difference increment for a state value (as in the integrator).
@@ -87,15 +89,20 @@ impl StructuredJacobian {
             v.clear();
             v.resize((nbr + 1) * nb, 0.0);
         }
-        model.assemble(t, &self.q, &self.qd, &mut self.pert);
+        model.assemble(t, &self.q, &self.qd, &mut self.pert, true);
         model.residual_parts(&self.pert, &self.qdd, &mut self.link0, &mut self.body0);
 
-        // the lower half of the Jacobian, first as dr/dy column by column (rows free);
-        // entries not written below are structural zeros (other bristles' rows)
-        let row = |i: usize| (nf + i) * ns;
-        jac[row(0)..].fill(0.0);
+        // dr/dy column by column (rows free-indexed), column-major in `cols`; entries
+        // not written below are structural zeros (other bristles' rows)
+        self.cols.clear();
+        self.cols.resize(nf * ns, 0.0);
+        self.owner.clear();
+        self.owner.resize(ns, None);
+        let cols = &mut self.cols;
+        let at = |c: usize, i: usize| c * nf + i;
         let body_total = |body: &[f64], a: usize| (0..=nbr).map(|p| body[p * nb + a]).sum::<f64>();
-        for half in 0..2 {
+        // velocity columns first: they keep the base point's position-only parts
+        for half in [1, 0] {
             // body coordinates, one at a time: every row changes
             for &a in &model.free_body {
                 let fa = model.free_of[a].unwrap();
@@ -103,21 +110,21 @@ impl StructuredJacobian {
                 let saved = target[a];
                 let delta = increment(saved);
                 target[a] = saved + delta;
-                model.assemble(t, &self.q, &self.qd, &mut self.pert);
+                model.assemble(t, &self.q, &self.qd, &mut self.pert, half == 0);
                 model.residual_parts(&self.pert, &self.qdd, &mut self.link1, &mut self.body1);
                 let target = if half == 0 { &mut self.q } else { &mut self.qd };
                 target[a] = saved;
                 let c = half * nf + fa;
                 for &b in &model.free_body {
                     let fb = model.free_of[b].unwrap();
-                    jac[row(fb) + c] =
+                    cols[at(c, fb)] =
                         (body_total(&self.body1, b) - body_total(&self.body0, b)) / delta;
                 }
                 for br in &model.bristles {
                     for j in 0..br.chain.n_links {
                         let i = br.offset + j;
                         let fi = model.free_of[i].unwrap();
-                        jac[row(fi) + c] = (self.link1[i] - self.link0[i]) / delta;
+                        cols[at(c, fi)] = (self.link1[i] - self.link0[i]) / delta;
                     }
                 }
             }
@@ -134,7 +141,7 @@ impl StructuredJacobian {
                 for br in model.bristles.iter().filter(|b| b.chain.n_links > j) {
                     target[br.offset + j] += increment(target[br.offset + j]);
                 }
-                model.assemble(t, &self.q, &self.qd, &mut self.pert);
+                model.assemble(t, &self.q, &self.qd, &mut self.pert, half == 0);
                 model.residual_parts(&self.pert, &self.qdd, &mut self.link1, &mut self.body1);
                 let (base, target) = if half == 0 {
                     (y, &mut self.q)
@@ -152,28 +159,28 @@ impl StructuredJacobian {
                     let delta = target[i] - saved;
                     target[i] = saved;
                     let c = half * nf + fi;
+                    self.owner[c] = Some(k);
                     for &b in &model.free_body {
                         let fb = model.free_of[b].unwrap();
                         let p = (k + 1) * nb + b;
-                        jac[row(fb) + c] = (self.body1[p] - self.body0[p]) / delta;
+                        cols[at(c, fb)] = (self.body1[p] - self.body0[p]) / delta;
                     }
                     let f0 = model.free_of[br.offset].unwrap();
                     for (jj, ii) in (br.offset..br.offset + n).enumerate() {
-                        jac[row(f0 + jj) + c] = (self.link1[ii] - self.link0[ii]) / delta;
+                        cols[at(c, f0 + jj)] = (self.link1[ii] - self.link0[ii]) / delta;
                     }
                 }
             }
         }
 
         // da/dy = M^-1 dr/dy, column by column with the base factorisation
-        self.col.resize(nf, 0.0);
-        for c in 0..ns {
-            for i in 0..nf {
-                self.col[i] = jac[row(i) + c];
-            }
-            model.solve_free(&mut self.base, &mut self.col);
-            for i in 0..nf {
-                jac[row(i) + c] = self.col[i];
+        for (c, col) in self.cols.chunks_exact_mut(nf).enumerate() {
+            model.solve_free_sparse(&mut self.base, col, self.owner[c]);
+        }
+        for i in 0..nf {
+            let out = &mut jac[(nf + i) * ns..(nf + i + 1) * ns];
+            for (c, o) in out.iter_mut().enumerate() {
+                *o = self.cols[c * nf + i];
             }
         }
         true

@@ -185,12 +185,17 @@ pub struct Workspace {
     f: Vec<f64>,
     poses: Vec<Pose>,
     mbb: Vec<f64>,
-    // per bristle: M_kk (n x n), coupling M_bk (nb x n), rhs, G = D^-1 M_kb (n x nb)
+    // per bristle: M_kk (n x n); the coupling M_bk = P^T U^T is rank 2 (the links see
+    // the body only through the attachment point): U (n x 2, row-major) here, P = the
+    // attachment Jacobians `jpx`, `jpy`; W = M_kk^-1 U (n x 2) and C = U^T W (2 x 2,
+    // symmetric: xx, xy, yy)
     mkk: Vec<Vec<f64>>,
-    mbk: Vec<Vec<f64>>,
-    g: Vec<Vec<f64>>,
+    u: Vec<Vec<f64>>,
+    w: Vec<Vec<f64>>,
+    c: Vec<[f64; 3]>,
     h: Vec<Vec<f64>>,
-    trig: Vec<(f64, f64)>,
+    // per bristle: (sin, cos) of its link angles
+    trig: Vec<Vec<(f64, f64)>>,
     acc: Vec<[f64; 2]>,
     schur: Vec<f64>,
     schur_piv: Vec<usize>,
@@ -216,42 +221,52 @@ fn rot(psi: f64, b: [f64; 2]) -> [f64; 2] {
     [c * b[0] - s * b[1], s * b[0] + c * b[1]]
 }
 
+/// Cholesky factor L (lower triangle, row-major) in place, with the *reciprocals* of
+/// its diagonal on the diagonal so that the solves multiply instead of divide (the
+/// bristle blocks are 5 x 5 to 20 x 20, solved three times per evaluation).
 fn cholesky_in_place(a: &mut [f64], n: usize) -> bool {
     for j in 0..n {
-        let mut d = a[j * n + j];
+        let row_j = &mut a[j * n..(j + 1) * n];
+        let mut d = row_j[j];
         for k in 0..j {
-            d -= a[j * n + k] * a[j * n + k];
+            d -= row_j[k] * row_j[k];
         }
         if d <= 0.0 || !d.is_finite() {
             return false;
         }
-        let d = d.sqrt();
-        a[j * n + j] = d;
+        let inv = 1.0 / d.sqrt();
+        row_j[j] = inv;
         for i in (j + 1)..n {
-            let mut s = a[i * n + j];
+            let (upper, lower) = a.split_at_mut(i * n);
+            let row_j = &upper[j * n..j * n + j];
+            let row_i = &mut lower[..n];
+            let mut s = row_i[j];
             for k in 0..j {
-                s -= a[i * n + k] * a[j * n + k];
+                s -= row_i[k] * row_j[k];
             }
-            a[i * n + j] = s / d;
+            row_i[j] = s * inv;
         }
     }
     true
 }
 
+/// Solve L L^T x = b in place with the factor of [`cholesky_in_place`].
 fn cholesky_solve(l: &[f64], n: usize, b: &mut [f64]) {
+    let b = &mut b[..n];
     for i in 0..n {
+        let row = &l[i * n..i * n + i + 1];
         let mut s = b[i];
         for k in 0..i {
-            s -= l[i * n + k] * b[k];
+            s -= row[k] * b[k];
         }
-        b[i] = s / l[i * n + i];
+        b[i] = s * row[i];
     }
     for i in (0..n).rev() {
         let mut s = b[i];
         for k in (i + 1)..n {
             s -= l[k * n + i] * b[k];
         }
-        b[i] = s / l[i * n + i];
+        b[i] = s * l[i * n + i];
     }
 }
 
@@ -495,7 +510,7 @@ impl Model {
         acc: &mut [f64],
         ws: &mut Workspace,
     ) -> bool {
-        self.assemble(t, q, qd, ws);
+        self.assemble(t, q, qd, ws, true);
         if !self.factor(ws) {
             return false;
         }
@@ -517,10 +532,15 @@ impl Model {
             for (k, br) in self.bristles.iter().enumerate() {
                 let n = br.chain.n_links;
                 let f0 = self.free_of[br.offset].unwrap();
+                // M_kb,P qdd_P = U (P qdd_P)
+                let (mut px, mut py) = (0.0, 0.0);
+                for b in prescribed.clone() {
+                    px += ws.jpx[k][b] * qdd_p[b];
+                    py += ws.jpy[k][b] * qdd_p[b];
+                }
+                let u = &ws.u[k];
                 for j in 0..n {
-                    for b in prescribed.clone() {
-                        acc[f0 + j] -= ws.mbk[k][b * n + j] * qdd_p[b];
-                    }
+                    acc[f0 + j] -= u[2 * j] * px + u[2 * j + 1] * py;
                 }
             }
         }
@@ -529,16 +549,29 @@ impl Model {
     }
 
     /// The generalised forces `ws.f` (all coordinates) and the mass-matrix blocks
-    /// (`mbb`, and per bristle `mkk`, `mbk`) at (t, q, q_dot), with the body forces also
+    /// (`mbb`, and per bristle `mkk` and the coupling factor `u`) at (t, q, q_dot), with the body forces also
     /// kept by origin (`fb_seg`/`mbb_seg`, `fb_br`) for [`Model::residual_parts`].
-    pub(crate) fn assemble(&self, t: f64, q: &[f64], qd: &[f64], ws: &mut Workspace) {
+    ///
+    /// With `positions == false` the position-only parts (mass blocks, link
+    /// trigonometry) are kept from the previous call, which must have been at the same
+    /// `q` (the structured Jacobian's velocity columns).
+    pub(crate) fn assemble(
+        &self,
+        t: f64,
+        q: &[f64],
+        qd: &[f64],
+        ws: &mut Workspace,
+        positions: bool,
+    ) {
         let nb = self.n_body();
         let nc = self.coords.len();
         let g = self.gravity_m_s2;
         ws.f.clear();
         ws.f.resize(nc, 0.0);
-        ws.mbb.clear();
-        ws.mbb.resize(nb * nb, 0.0);
+        if positions {
+            ws.mbb.clear();
+            ws.mbb.resize(nb * nb, 0.0);
+        }
         let mut poses = std::mem::take(&mut ws.poses);
         self.segment_poses(q, qd, &mut poses);
         let (lower, upper) = self.walls(t);
@@ -547,9 +580,11 @@ impl Model {
         for (s, seg) in self.segments.iter().enumerate() {
             let p = &poses[s];
             for a in 0..nb {
-                for b in 0..nb {
-                    ws.mbb[a * nb + b] += seg.mass_kg * (p.jx[a] * p.jx[b] + p.jy[a] * p.jy[b])
-                        + seg.inertia_kg_m2 * p.jpsi[a] * p.jpsi[b];
+                if positions {
+                    for b in 0..nb {
+                        ws.mbb[a * nb + b] += seg.mass_kg * (p.jx[a] * p.jx[b] + p.jy[a] * p.jy[b])
+                            + seg.inertia_kg_m2 * p.jpsi[a] * p.jpsi[b];
+                    }
                 }
                 ws.f[a] += p.jx[a] * (-seg.mass_kg * p.conv[0])
                     + p.jy[a] * (-seg.mass_kg * g - seg.mass_kg * p.conv[1]);
@@ -568,16 +603,20 @@ impl Model {
         }
         ws.fb_seg.clear();
         ws.fb_seg.extend_from_slice(&ws.f[..nb]);
-        ws.mbb_seg.clear();
-        ws.mbb_seg.extend_from_slice(&ws.mbb);
+        if positions {
+            ws.mbb_seg.clear();
+            ws.mbb_seg.extend_from_slice(&ws.mbb);
+        }
 
         // Bristles.
         let nbr = self.bristles.len();
         ws.mkk.resize(nbr, Vec::new());
-        ws.mbk.resize(nbr, Vec::new());
-        ws.g.resize(nbr, Vec::new());
+        ws.u.resize(nbr, Vec::new());
+        ws.w.resize(nbr, Vec::new());
+        ws.c.resize(nbr, [0.0; 3]);
         ws.h.resize(nbr, Vec::new());
         ws.tips.resize(nbr, TipForces::default());
+        ws.trig.resize(nbr, Vec::new());
         ws.jpx.resize(nbr, Vec::new());
         ws.jpy.resize(nbr, Vec::new());
         ws.fb_br.resize(nbr, Vec::new());
@@ -605,42 +644,45 @@ impl Model {
             }
             let w2 = p.psi_dot * p.psi_dot;
             let a0 = [p.conv[0] - w2 * rb[0], p.conv[1] - w2 * rb[1]];
-            ws.trig.clear();
-            ws.trig.extend(th.iter().map(|t| t.sin_cos()));
+            let trig = &mut ws.trig[k];
+            if positions {
+                trig.clear();
+                trig.extend(th.iter().map(|t| t.sin_cos()));
+            }
+            let trig = &ws.trig[k];
             // u_j = (-sin, -side cos), u_j' = (-cos, side sin)
-            let u = |j: usize, trig: &[(f64, f64)]| [-trig[j].0, -side * trig[j].1];
-            let up = |j: usize, trig: &[(f64, f64)]| [-trig[j].1, side * trig[j].0];
-
-            // mass blocks
-            let mkk = &mut ws.mkk[k];
-            mkk.clear();
-            mkk.resize(n * n, 0.0);
-            let ml2 = m * l * l;
-            for a in 0..n {
-                for b in 0..n {
-                    mkk[a * n + b] = if a == b {
-                        ml2 * ((n - a) as f64 - 2.0 / 3.0)
-                    } else {
-                        let (sa, ca) = ws.trig[a];
-                        let (sb, cb) = ws.trig[b];
-                        ml2 * ((n - a.max(b)) as f64 - 0.5) * (ca * cb + sa * sb)
-                    };
-                }
-            }
-            let mbk = &mut ws.mbk[k];
-            mbk.clear();
-            mbk.resize(nb * n, 0.0);
-            for j in 0..n {
-                let w = m * l * ((n - j) as f64 - 0.5);
-                let d = up(j, &ws.trig);
-                for a in 0..nb {
-                    mbk[a * n + j] = w * (jx[a] * d[0] + jy[a] * d[1]);
-                }
-            }
+            let u = |j: usize| [-trig[j].0, -side * trig[j].1];
+            let up = |j: usize| [-trig[j].1, side * trig[j].0];
             let nm = n as f64 * m;
-            for a in 0..nb {
-                for b in 0..nb {
-                    ws.mbb[a * nb + b] += nm * (jx[a] * jx[b] + jy[a] * jy[b]);
+
+            if positions {
+                // mass blocks (symmetric)
+                let mkk = &mut ws.mkk[k];
+                mkk.clear();
+                mkk.resize(n * n, 0.0);
+                let ml2 = m * l * l;
+                for a in 0..n {
+                    mkk[a * n + a] = ml2 * ((n - a) as f64 - 2.0 / 3.0);
+                    let (sa, ca) = trig[a];
+                    for b in (a + 1)..n {
+                        let (sb, cb) = trig[b];
+                        let v = ml2 * ((n - b) as f64 - 0.5) * (ca * cb + sa * sb);
+                        mkk[a * n + b] = v;
+                        mkk[b * n + a] = v;
+                    }
+                }
+                // M_bk[a][j] = w_j (jx[a] d_j,x + jy[a] d_j,y): store U[j] = w_j d_j
+                let uk = &mut ws.u[k];
+                uk.clear();
+                for j in 0..n {
+                    let w = m * l * ((n - j) as f64 - 0.5);
+                    let d = up(j);
+                    uk.extend_from_slice(&[w * d[0], w * d[1]]);
+                }
+                for a in 0..nb {
+                    for b in 0..nb {
+                        ws.mbb[a * nb + b] += nm * (jx[a] * jx[b] + jy[a] * jy[b]);
+                    }
                 }
             }
 
@@ -650,7 +692,7 @@ impl Model {
             let mut tip = p0;
             let mut vtip = v0;
             for i in 0..n {
-                let ui = u(i, &ws.trig);
+                let ui = u(i);
                 let w2i = thd[i] * thd[i];
                 ws.acc.push([
                     run[0] - 0.5 * l * ui[0] * w2i,
@@ -658,7 +700,7 @@ impl Model {
                 ]);
                 run = [run[0] - l * ui[0] * w2i, run[1] - l * ui[1] * w2i];
                 tip = [tip[0] + l * ui[0], tip[1] + l * ui[1]];
-                let upi = up(i, &ws.trig);
+                let upi = up(i);
                 vtip = [vtip[0] + l * upi[0] * thd[i], vtip[1] + l * upi[1] * thd[i]];
             }
 
@@ -694,7 +736,7 @@ impl Model {
             for j in (0..n).rev() {
                 let a_j = ws.acc[j];
                 let s_j = [suffix[0] + 0.5 * a_j[0], suffix[1] + 0.5 * a_j[1]];
-                let d = up(j, &ws.trig);
+                let d = up(j);
                 let gw = -m * g * l * d[1] * ((n - j) as f64 - 0.5);
                 f[br.offset + j] += -m * l * (d[0] * s_j[0] + d[1] * s_j[1])
                     + gw
@@ -761,28 +803,33 @@ impl Model {
                 ok = false;
                 break;
             }
-            let mbk = &ws.mbk[k];
-            // G = D^-1 M_k,bF (n x nbf), column by column
-            let gk = &mut ws.g[k];
-            gk.clear();
-            gk.resize(n * nbf, 0.0);
+            // W = D^-1 U, C = U^T W; S -= P^T C P over the free body coordinates
+            let (uk, wk) = (&ws.u[k], &mut ws.w[k]);
+            wk.clear();
+            wk.resize(2 * n, 0.0);
             let col = &mut ws.col;
             col.resize(n, 0.0);
-            for (c, &b) in bfree.iter().enumerate() {
-                col.copy_from_slice(&mbk[b * n..(b + 1) * n]);
+            let mut cc = [0.0; 3];
+            for c in 0..2 {
+                for j in 0..n {
+                    col[j] = uk[2 * j + c];
+                }
                 cholesky_solve(mkk, n, col);
                 for j in 0..n {
-                    gk[j * nbf + c] = col[j];
+                    wk[2 * j + c] = col[j];
                 }
             }
+            for j in 0..n {
+                cc[0] += uk[2 * j] * wk[2 * j];
+                cc[1] += uk[2 * j] * wk[2 * j + 1];
+                cc[2] += uk[2 * j + 1] * wk[2 * j + 1];
+            }
+            ws.c[k] = cc;
+            let (jx, jy) = (&ws.jpx[k], &ws.jpy[k]);
             for (r, &a) in bfree.iter().enumerate() {
-                let row = &mbk[a * n..(a + 1) * n];
-                for c in 0..nbf {
-                    let mut s = 0.0;
-                    for j in 0..n {
-                        s += row[j] * gk[j * nbf + c];
-                    }
-                    schur[r * nbf + c] -= s;
+                let ta = [cc[0] * jx[a] + cc[1] * jy[a], cc[1] * jx[a] + cc[2] * jy[a]];
+                for (c, &b) in bfree.iter().enumerate() {
+                    schur[r * nbf + c] -= ta[0] * jx[b] + ta[1] * jy[b];
                 }
             }
         }
@@ -792,8 +839,13 @@ impl Model {
     }
 
     /// Solve `M_FF x = b` in place (free-indexed) with the factors of [`Model::factor`].
-    /// Bristle blocks of `b` that are zero are skipped (the Jacobian's columns are sparse).
     pub(crate) fn solve_free(&self, ws: &mut Workspace, x: &mut [f64]) {
+        self.solve_free_sparse(ws, x, None);
+    }
+
+    /// [`Model::solve_free`] for a right-hand side whose bristle blocks are all zero
+    /// except possibly that of bristle `only` (a column of the structured Jacobian).
+    pub(crate) fn solve_free_sparse(&self, ws: &mut Workspace, x: &mut [f64], only: Option<usize>) {
         let bfree = &self.free_body;
         let nbf = bfree.len();
         let mut rhs_b = std::mem::take(&mut ws.rhs_b);
@@ -803,6 +855,10 @@ impl Model {
         ws.h.resize(nbr, Vec::new());
         ws.nonzero.resize(nbr, false);
         for (k, br) in self.bristles.iter().enumerate() {
+            if only.is_some_and(|o| o != k) {
+                ws.nonzero[k] = false;
+                continue;
+            }
             let n = br.chain.n_links;
             let f0 = self.free_of[br.offset].unwrap();
             let h = &mut ws.h[k];
@@ -813,12 +869,17 @@ impl Model {
             if !nz {
                 continue;
             }
-            // h = D^-1 b_k, then b_b -= M_bF,k h
+            // h = D^-1 b_k, then b_b -= M_bF,k h = P^T (U^T h)
             cholesky_solve(&ws.mkk[k], n, h);
-            let mbk = &ws.mbk[k];
+            let uk = &ws.u[k];
+            let (mut ux, mut uy) = (0.0, 0.0);
+            for j in 0..n {
+                ux += uk[2 * j] * h[j];
+                uy += uk[2 * j + 1] * h[j];
+            }
+            let (jx, jy) = (&ws.jpx[k], &ws.jpy[k]);
             for (r, &a) in bfree.iter().enumerate() {
-                let row = &mbk[a * n..(a + 1) * n];
-                rhs_b[r] -= row.iter().zip(h.iter()).map(|(m, h)| m * h).sum::<f64>();
+                rhs_b[r] -= jx[a] * ux + jy[a] * uy;
             }
         }
         if nbf > 0 {
@@ -830,15 +891,23 @@ impl Model {
         for (k, br) in self.bristles.iter().enumerate() {
             let n = br.chain.n_links;
             let f0 = self.free_of[br.offset].unwrap();
-            let gk = &ws.g[k];
-            let h = &ws.h[k];
-            for j in 0..n {
-                let mut v = if ws.nonzero[k] { h[j] } else { 0.0 };
-                let g = &gk[j * nbf..(j + 1) * nbf];
-                for c in 0..nbf {
-                    v -= g[c] * rhs_b[c];
+            // x_k = h - W (P x_b)
+            let (jx, jy) = (&ws.jpx[k], &ws.jpy[k]);
+            let (mut sx, mut sy) = (0.0, 0.0);
+            for (c, &b) in bfree.iter().enumerate() {
+                sx += jx[b] * rhs_b[c];
+                sy += jy[b] * rhs_b[c];
+            }
+            let wk = &ws.w[k];
+            let xk = &mut x[f0..f0 + n];
+            if ws.nonzero[k] {
+                for (j, (x, h)) in xk.iter_mut().zip(&ws.h[k]).enumerate() {
+                    *x = h - wk[2 * j] * sx - wk[2 * j + 1] * sy;
                 }
-                x[f0 + j] = v;
+            } else {
+                for (j, x) in xk.iter_mut().enumerate() {
+                    *x = -wk[2 * j] * sx - wk[2 * j + 1] * sy;
+                }
             }
         }
         ws.rhs_b = rhs_b;
@@ -871,20 +940,20 @@ impl Model {
             let (jx, jy) = (&ws.jpx[k], &ws.jpy[k]);
             let ax: f64 = jx.iter().zip(qb).map(|(j, q)| j * q).sum();
             let ay: f64 = jy.iter().zip(qb).map(|(j, q)| j * q).sum();
-            let mbk = &ws.mbk[k];
+            let uk = &ws.u[k];
             let mkk = &ws.mkk[k];
+            // M_bk qdd_k = P^T (U^T qdd_k); M_kb qdd_b = U (P qdd_b) = U (ax, ay)
+            let (mut ux, mut uy) = (0.0, 0.0);
+            for j in 0..n {
+                ux += uk[2 * j] * qk[j];
+                uy += uk[2 * j + 1] * qk[j];
+            }
             let out = &mut body[(k + 1) * nb..(k + 2) * nb];
             for a in 0..nb {
-                let row = &mbk[a * n..(a + 1) * n];
-                out[a] = ws.fb_br[k][a]
-                    - nm * (jx[a] * ax + jy[a] * ay)
-                    - row.iter().zip(qk).map(|(m, q)| m * q).sum::<f64>();
+                out[a] = ws.fb_br[k][a] - jx[a] * (nm * ax + ux) - jy[a] * (nm * ay + uy);
             }
             for j in 0..n {
-                let mut r = ws.f[br.offset + j];
-                for a in 0..nb {
-                    r -= mbk[a * n + j] * qb[a];
-                }
+                let mut r = ws.f[br.offset + j] - uk[2 * j] * ax - uk[2 * j + 1] * ay;
                 let row = &mkk[j * n..(j + 1) * n];
                 r -= row.iter().zip(qk).map(|(m, q)| m * q).sum::<f64>();
                 link[br.offset + j] = r;

@@ -44,15 +44,20 @@ fn check(name: &str, t: f64, speed: f64, lower_m: f64) {
     for i in 0..nf {
         y[nf + i] = speed * (((i * 37) % 17) as f64 / 8.0 - 1.0);
     }
+    compare(name, model, t, &y);
+}
+
+fn compare(name: &str, model: &foxtail_dynamics::Model, t: f64, y: &[f64]) {
+    let nf = model.n_free();
     let mut ode = RobotOde::new(model);
-    let fd = dense_fd(&mut ode, t, &y);
+    let fd = dense_fd(&mut ode, t, y);
     let n = 2 * nf;
     let mut sj = vec![f64::NAN; n * n];
     assert!(
         ode.jacobian(t, &y, &mut sj),
         "{name}: structured Jacobian refused"
     );
-    let tips = ode.tips_at(t, &y);
+    let tips = ode.tips_at(t, y);
     let contacts = tips.iter().filter(|tp| tp.normal_force_n > 0.0).count();
     assert!(
         contacts > 0,
@@ -93,4 +98,16 @@ fn structured_matches_dense_gaits() {
     check("gait-inchworm.json", 0.7, 1e-2, 0.0);
     check("gait-carangiform.json", 0.3, 1e-2, 0.0);
     check("gait-phase-difference.json", 0.5, 1e-2, 0.0);
+}
+
+#[test]
+fn structured_matches_dense_on_a_simulated_state() {
+    // robot-basic at t = 1 s of its own run: every tip in contact, some sticking
+    let mut sc = common::load("robot-basic.json");
+    sc.simulation.duration_s = 1.0;
+    let built = sc.build(None).unwrap();
+    let y0 = foxtail_dynamics::sim::initial_state(&built.model, &built.q0);
+    let run = foxtail_dynamics::sim::simulate(&built.model, &y0, &sc.simulation, |_| {});
+    assert!(run.error.is_none(), "{:?}", run.error);
+    compare("robot-basic.json at 1 s", &built.model, 1.0, &run.y_end);
 }
