@@ -209,6 +209,25 @@ impl LinkageSpring {
         g_m_s2: f64,
         grad: &mut [f64],
     ) {
+        self.add_potential_gradient_trig(
+            theta,
+            theta.iter().map(|t| t.sin()),
+            phi_rad,
+            g_m_s2,
+            grad,
+        );
+    }
+
+    /// [`Self::add_potential_gradient`] with `sin theta_j` supplied (solvers that have
+    /// already computed them: trigonometry dominates these small evaluations).
+    pub fn add_potential_gradient_trig(
+        &self,
+        theta: &[f64],
+        sin_theta: impl IntoIterator<Item = f64>,
+        phi_rad: f64,
+        g_m_s2: f64,
+        grad: &mut [f64],
+    ) {
         let n = theta.len();
         let (k1, ke) = (self.k_root_n_m_per_rad, self.k_else_n_m_per_rad);
         grad[0] += k1 * (theta[0] - phi_rad - self.theta_ref_rad);
@@ -218,9 +237,9 @@ impl LinkageSpring {
             grad[i - 1] -= m;
         }
         let mgl = self.link_mass_kg * g_m_s2 * self.link_length_m;
-        for (j, t) in theta.iter().enumerate() {
+        for (j, s) in sin_theta.into_iter().take(n).enumerate() {
             // link j lifts its own centre by half and every link below it fully
-            grad[j] += mgl * t.sin() * ((n - j) as f64 - 0.5);
+            grad[j] += mgl * s * ((n - j) as f64 - 0.5);
         }
     }
 
@@ -238,8 +257,26 @@ impl LinkageSpring {
         hess: &mut [f64],
         stride: usize,
     ) {
+        self.add_potential_hessian_strided_trig(
+            theta.len(),
+            theta.iter().map(|t| t.cos()),
+            g_m_s2,
+            hess,
+            stride,
+        );
+    }
+
+    /// [`Self::add_potential_hessian_strided`] for `links` links with `cos theta_j`
+    /// supplied.
+    pub fn add_potential_hessian_strided_trig(
+        &self,
+        links: usize,
+        cos_theta: impl IntoIterator<Item = f64>,
+        g_m_s2: f64,
+        hess: &mut [f64],
+        stride: usize,
+    ) {
         let n = stride;
-        let links = theta.len();
         let (k1, ke) = (self.k_root_n_m_per_rad, self.k_else_n_m_per_rad);
         hess[0] += k1;
         for i in 1..links {
@@ -249,8 +286,8 @@ impl LinkageSpring {
             hess[(i - 1) * n + i] -= ke;
         }
         let mgl = self.link_mass_kg * g_m_s2 * self.link_length_m;
-        for (j, t) in theta.iter().enumerate() {
-            hess[j * n + j] += mgl * t.cos() * ((links - j) as f64 - 0.5);
+        for (j, c) in cos_theta.into_iter().take(links).enumerate() {
+            hess[j * n + j] += mgl * c * ((links - j) as f64 - 0.5);
         }
     }
 

@@ -142,8 +142,12 @@ impl<'a> EquilibriumSystem<'a> {
         let l = chain.link_length_m;
         let theta = &z[..n];
         work.clear();
-        work.extend(theta.iter().map(|t| t.cos()));
-        work.extend(theta.iter().map(|t| t.sin()));
+        work.resize(2 * n, 0.0);
+        for (i, t) in theta.iter().enumerate() {
+            let (s, c) = t.sin_cos();
+            work[i] = c;
+            work[n + i] = s;
+        }
         let (cs, sn) = work.split_at(n);
         let sum_c: f64 = cs.iter().sum();
         let sum_s: f64 = sn.iter().sum();
@@ -178,7 +182,13 @@ impl<'a> EquilibriumSystem<'a> {
 
         let dim = self.dim();
         r[..n].fill(0.0);
-        chain.add_potential_gradient(theta, 0.0, s.gravity_m_s2, &mut r[..n]);
+        chain.add_potential_gradient_trig(
+            theta,
+            sn.iter().copied(),
+            0.0,
+            s.gravity_m_s2,
+            &mut r[..n],
+        );
         for i in 0..n {
             r[i] += l * (fx * cs[i] - normal * sn[i]);
         }
@@ -194,7 +204,13 @@ impl<'a> EquilibriumSystem<'a> {
         if let Some(jac) = jac {
             jac[..dim * dim].fill(0.0);
             // Potential Hessian into the top-left n x n block (stride dim).
-            chain.add_potential_hessian_strided(theta, s.gravity_m_s2, jac, dim);
+            chain.add_potential_hessian_strided_trig(
+                n,
+                cs.iter().copied(),
+                s.gravity_m_s2,
+                jac,
+                dim,
+            );
             for i in 0..n {
                 // d/dtheta_i of l (F_x cos - N sin) at frozen forces
                 jac[i * dim + i] += l * (-fx * sn[i] - normal * cs[i]);
