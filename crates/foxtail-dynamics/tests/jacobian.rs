@@ -54,7 +54,7 @@ fn compare(name: &str, model: &foxtail_dynamics::Model, t: f64, y: &[f64]) {
     let n = 2 * nf;
     let mut sj = vec![f64::NAN; n * n];
     assert!(
-        ode.jacobian(t, &y, &mut sj),
+        ode.jacobian(t, y, &mut sj),
         "{name}: structured Jacobian refused"
     );
     let tips = ode.tips_at(t, y);
