@@ -599,9 +599,16 @@ impl Linear {
     /// `A r` for the reduced form, into `self.rbuf`.
     fn a_times(&mut self, r: &[f64]) {
         let m = self.n;
-        for i in 0..m {
-            let a = &self.a_blk[i * m..(i + 1) * m];
-            self.rbuf[i] = a.iter().zip(r).map(|(a, r)| a * r).sum();
+        for (out, a) in self.rbuf.iter_mut().zip(self.a_blk.chunks_exact(m)) {
+            *out = dot(a, &r[..m]);
+        }
+    }
+
+    /// `A re` and `A im` in one pass over `A` (the complex solve), into `cbuf`.
+    fn a_times_complex(&mut self, re: &[f64], im: &[f64]) {
+        let m = self.n;
+        for (out, a) in self.cbuf.iter_mut().zip(self.a_blk.chunks_exact(m)) {
+            *out = c64::new(dot(a, &re[..m]), dot(a, &im[..m]));
         }
     }
 
@@ -648,14 +655,10 @@ impl Linear {
             }
             Some(m) => {
                 let inv = self.lam.inv();
-                // A r1 / lambda, real and imaginary parts of r1 separately
-                self.a_times(&re[..m]);
-                for (c, (a, r)) in self.cbuf.iter_mut().zip(self.rbuf.iter().zip(&re[m..])) {
-                    *c = c64::new(*r, 0.0) + inv * *a;
-                }
-                self.a_times(&im[..m]);
-                for (c, (a, i)) in self.cbuf.iter_mut().zip(self.rbuf.iter().zip(&im[m..])) {
-                    *c += c64::new(0.0, *i) + inv * c64::new(0.0, *a);
+                // r2 + A r1 / lambda
+                self.a_times_complex(&re[..m], &im[..m]);
+                for (c, (r, i)) in self.cbuf.iter_mut().zip(re[m..].iter().zip(&im[m..])) {
+                    *c = c64::new(*r, *i) + inv * *c;
                 }
             }
         }
@@ -687,6 +690,25 @@ impl Linear {
             }
         }
     }
+}
+
+/// Dot product with four accumulators (vectorises; the reduced solves' matrix-vector
+/// products are a visible share of a run).
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut acc = [0.0; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let tail: f64 = ca
+        .remainder()
+        .iter()
+        .zip(cb.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    for (x, y) in ca.zip(cb) {
+        for k in 0..4 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    acc[0] + acc[1] + acc[2] + acc[3] + tail
 }
 
 /// All per-run work buffers.
