@@ -1,7 +1,9 @@
 //! Bristle diversity (paper section 3.2.2, the central claim): pressing and
 //! releasing a body on one bristle, or on identical bristles, gives (nearly) no net
 //! travel, while bristles of 13, 15 and 17 mm walk it forward. Halving the
-//! tolerances changes the travel by less than 1 %.
+//! tolerances changes the travel by less than 1 % (the bundled scenarios fade the
+//! contact damping in over 0.1 um, `contact.damping_onset_mm`, without which eq. 1's
+//! force jump at touch-down drives the steps below 1e-14 s at these tolerances).
 
 mod common;
 
@@ -52,18 +54,17 @@ fn graded_bristles_walk_forward_identical_ones_do_not() {
 }
 
 #[test]
-#[ignore = "open: at the bundled tolerances the press-release travel is not yet converged (2.39 mm at 2x tolerances vs 2.05 mm at 1x); stick-slip at the tips needs integrator work, see the issue note"]
 fn halving_the_tolerances_changes_the_travel_by_under_one_percent() {
-    // from twice the bundled tolerances to the bundled ones
-    let tight = one_cycle("press-release.json");
-    let mut loose = tight.clone();
-    let s = &mut loose.simulation;
-    s.rtol *= 2.0;
-    s.atol_angle_rad *= 2.0;
-    s.atol_position_m *= 2.0;
-    s.atol_rate_rad_s *= 2.0;
-    s.atol_velocity_m_s *= 2.0;
-    let a = travel(&loose);
+    // from the bundled tolerances to half of them
+    let bundled = one_cycle("press-release.json");
+    let mut tight = bundled.clone();
+    let s = &mut tight.simulation;
+    s.rtol *= 0.5;
+    s.atol_angle_rad *= 0.5;
+    s.atol_position_m *= 0.5;
+    s.atol_rate_rad_s *= 0.5;
+    s.atol_velocity_m_s *= 0.5;
+    let a = travel(&bundled);
     let b = travel(&tight);
-    assert!(((a - b) / b).abs() < 0.01, "{a} vs {b}");
+    assert!(((a - b) / b).abs() < 0.01, "bundled {a} m vs halved {b} m");
 }

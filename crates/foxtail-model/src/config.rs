@@ -86,6 +86,13 @@ pub struct ContactConfig {
     /// while (1 - e) gamma < |v| < (1 + e) gamma.
     #[serde(default)]
     pub friction_corner_rounding: f64,
+    /// Penetration over which the contact damping fades in, mm (default 0: eq. 1
+    /// exactly). Eq. 1 applies B_G d_dot in full the moment a moving tip touches, a jump
+    /// in force that an error-controlled integrator can only step across with steps
+    /// of ~1e-14 s; a fade over 1e-4 mm (0.1 um, a few percent of the tips' typical
+    /// penetration) makes N continuous. Only the first 0.1 um of each touch-down changes.
+    #[serde(default)]
+    pub damping_onset_mm: f64,
 }
 
 impl ContactConfig {
@@ -97,7 +104,10 @@ impl ContactConfig {
             self.mu_k,
             self.characteristic_velocity_mm_s * 1e-3,
         )?
-        .with_corner_rounding(self.friction_corner_rounding)
+        .with_corner_rounding(self.friction_corner_rounding)?
+        .with_damping_onset(
+            crate::error::non_negative("contact.damping_onset_mm", self.damping_onset_mm)? * 1e-3,
+        )
     }
 }
 

@@ -22,6 +22,12 @@ pub struct ContactLaw {
     /// gamma (0 = the exact clamp of eq. 2, the default; MODEL.md choice). With e > 0
     /// the law is C1: quadratic blends on 1 - e < |s| < 1 + e. See [`rounded_saturate`].
     pub corner_rounding: f64,
+    /// Penetration over which the damping term fades in, m (0 = eq. 1 exactly, the
+    /// default). Eq. 1 switches B_G d_dot on at full strength the instant a moving tip
+    /// touches (d = 0+, N jumps to B_G d_dot); with `delta > 0` the damping is scaled by
+    /// min(1, d / delta), so N is continuous at touch-down. See
+    /// [`Self::with_damping_onset`].
+    pub damping_onset_m: f64,
 }
 
 impl Default for ContactLaw {
@@ -32,6 +38,7 @@ impl Default for ContactLaw {
             mu_k: 0.4,
             characteristic_velocity_m_s: 1.0e-6,
             corner_rounding: 0.0,
+            damping_onset_m: 0.0,
         }
     }
 }
@@ -53,6 +60,7 @@ impl ContactLaw {
                 characteristic_velocity_m_s,
             )?,
             corner_rounding: 0.0,
+            damping_onset_m: 0.0,
         };
         if law.mu_k > 10.0 {
             return Err(ModelError::out_of_range(
@@ -70,7 +78,8 @@ impl ContactLaw {
     #[inline]
     pub fn normal_force_n(&self, d_m: f64, d_rate_m_s: f64) -> f64 {
         if d_m > 0.0 {
-            (self.stiffness_n_per_m * d_m + self.damping_n_s_per_m * d_rate_m_s).max(0.0)
+            let damping = self.damping_n_s_per_m * self.damping_fade(d_m);
+            (self.stiffness_n_per_m * d_m + damping * d_rate_m_s).max(0.0)
         } else {
             0.0
         }
@@ -79,11 +88,35 @@ impl ContactLaw {
     /// Partial derivatives (dN/dd, dN/dd_rate) of [`Self::normal_force_n`], for Jacobians.
     #[inline]
     pub fn normal_force_partials(&self, d_m: f64, d_rate_m_s: f64) -> (f64, f64) {
-        if d_m > 0.0 && self.stiffness_n_per_m * d_m + self.damping_n_s_per_m * d_rate_m_s > 0.0 {
-            (self.stiffness_n_per_m, self.damping_n_s_per_m)
+        let fade = self.damping_fade(d_m);
+        let b = self.damping_n_s_per_m;
+        if d_m > 0.0 && self.stiffness_n_per_m * d_m + b * fade * d_rate_m_s > 0.0 {
+            let dfade = if d_m < self.damping_onset_m {
+                1.0 / self.damping_onset_m
+            } else {
+                0.0
+            };
+            (self.stiffness_n_per_m + b * dfade * d_rate_m_s, b * fade)
         } else {
             (0.0, 0.0)
         }
+    }
+
+    /// The damping's fade-in factor min(1, d / delta) (1 when delta = 0).
+    #[inline]
+    fn damping_fade(&self, d_m: f64) -> f64 {
+        if d_m < self.damping_onset_m {
+            d_m / self.damping_onset_m
+        } else {
+            1.0
+        }
+    }
+
+    /// The same law with the damping faded in over the first `delta_m` of penetration
+    /// (0 <= delta); rejects negative or non-finite values.
+    pub fn with_damping_onset(mut self, delta_m: f64) -> Result<Self, ModelError> {
+        self.damping_onset_m = non_negative("contact.damping_onset_mm", delta_m)?;
+        Ok(self)
     }
 
     /// Elastic normal force only (no rate term): the static contact law K_G max(d, 0).
@@ -159,6 +192,42 @@ pub fn rounded_saturate(s: f64, e: f64) -> (f64, f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn damping_onset_makes_touch_down_continuous_and_leaves_deeper_contact_alone() {
+        let exact = ContactLaw::default();
+        let faded = exact.with_damping_onset(1e-7).unwrap();
+        let v = 0.1; // a tip arriving at 0.1 m/s
+                     // eq. 1 jumps to B_G v = 7.5 N at d = 0+; the faded law starts from 0
+        assert!((exact.normal_force_n(1e-12, v) - 7.5).abs() < 1e-6);
+        assert!(faded.normal_force_n(1e-12, v) < 1e-3);
+        // beyond delta the two are identical
+        for d in [1e-7, 2e-7, 1e-6, 1e-5] {
+            assert_eq!(exact.normal_force_n(d, v), faded.normal_force_n(d, v));
+        }
+        // halfway: elastic part plus half the damping
+        let n = faded.normal_force_n(5e-8, v);
+        assert!((n - (1e4 * 5e-8 + 0.5 * 75.0 * v)).abs() < 1e-12, "{n}");
+        // partials against central differences, inside and beyond the fade
+        for (d, r) in [(3e-8, 0.05), (4e-7, -0.01)] {
+            let (dn_dd, dn_dr) = faded.normal_force_partials(d, r);
+            let (hd, hr) = (1e-11, 1e-6);
+            let fd_d =
+                (faded.normal_force_n(d + hd, r) - faded.normal_force_n(d - hd, r)) / (2.0 * hd);
+            let fd_r =
+                (faded.normal_force_n(d, r + hr) - faded.normal_force_n(d, r - hr)) / (2.0 * hr);
+            assert!(
+                (dn_dd - fd_d).abs() < 1e-6 * fd_d.abs().max(1.0),
+                "{dn_dd} vs {fd_d}"
+            );
+            assert!(
+                (dn_dr - fd_r).abs() < 1e-6 * fd_r.abs().max(1.0),
+                "{dn_dr} vs {fd_r}"
+            );
+        }
+        assert!(exact.with_damping_onset(-1.0).is_err());
+        assert!(exact.with_damping_onset(f64::NAN).is_err());
+    }
 
     #[test]
     fn wall_never_pulls_and_is_zero_out_of_contact() {
