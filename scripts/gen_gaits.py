@@ -184,23 +184,24 @@ segs, br, joints = inchworm(34.0, 1.0)
 write("gait-inchworm.json", scenario(
     INCH_TEXT + "Pipe 34 mm, every bristle starting in its neutral static equilibrium.",
     segs, free_root(34.0), br, joints=joints))
-HEAVY_SCALE = 40.0
-HEAVY_Y_MM = 14.6
+HEAVY_SCALE = 80.0
+HEAVY_Y_MM = 13.4
 segs, br, joints = inchworm(32.0, HEAVY_SCALE)
 root = free_root(32.0)
 root["initial_y_mm"] = HEAVY_Y_MM
 write("gait-inchworm-heavy.json", scenario(
     INCH_TEXT + "The heavy case of the paper's section 5 (figures 35, 36), in a 32 mm pipe "
-    "with both segments %g times heavier (mass_scale on mass and inertia). The paper uses "
-    "x80; in this model x80 does not walk: even from a settled start the body pitches "
-    "forward and the lower bristles fold within 50 ms (x60 did not finish a cycle in "
-    "150 s of wall time), so x%g, the heaviest tried that walks, is the default; set "
-    "segments[*].mass_scale to 80 (and root.initial_y_mm to 13.4) to see the collapse. "
-    "The body starts settled at y = %g mm, 1.4 mm below the pipe's middle, where the "
-    "single-bristle neutral force-gap curve makes the lower minus upper normal forces "
-    "carry the weight (a start at the middle drops the body and the impact adds to the "
-    "load); every bristle starts in its neutral static equilibrium at its own gap." %
-    (HEAVY_SCALE, HEAVY_SCALE, HEAVY_Y_MM),
+    "with both segments %g times heavier (mass_scale on mass and inertia; the paper's x80). "
+    "The body starts at y = %g mm, below the pipe's middle, where the lower minus upper "
+    "normal forces of the single-bristle neutral force-gap curve come closest to carrying "
+    "the weight; every bristle starts in its neutral static equilibrium at its own gap. "
+    "In this model the lower bristles cannot carry x80: within the first 0.1 s they fold, "
+    "the robot pitches nose-down by about 23 deg until the front segment's lower corner "
+    "rests on the wall (the segments' corners touch the walls, simulation.body_wall_contact), "
+    "lurching about 4 mm forward as it falls; it then crawls about 0.14 mm per cycle. "
+    "x40 (set segments[*].mass_scale to 40 and root.initial_y_mm to 14.6) walks without "
+    "touching: 2.84, 1.07, 0.65 mm in three cycles." %
+    (HEAVY_SCALE, HEAVY_Y_MM),
     segs, root, br, joints=joints, wall=walls(32.0)))
 
 # 5. Phase-difference (paper 4.2.2, figures 28-31).

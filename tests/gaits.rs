@@ -222,6 +222,8 @@ fn carangiform_travels_forward_under_the_travelling_bend() {
 
 #[test]
 fn heavy_inchworm_still_walks_but_tilts_and_travels_less() {
+    // x80 (the paper's): the robot first sinks and pitches onto the wall (a forward
+    // lurch in cycle 1), then crawls; compare the second cycle with the light robot's.
     let light = run_gait("inchworm", 2);
     let heavy = run_gait("inchworm-heavy", 2);
     let max_tilt = |r: &Run| {
@@ -230,21 +232,47 @@ fn heavy_inchworm_still_walks_but_tilts_and_travels_less() {
             .fold(0.0f64, |m, a| m.max(a.abs()))
     };
     let (tl, th) = (light.travel_per_cycle_mm(), heavy.travel_per_cycle_mm());
-    for &c in &th {
-        assert!(c > 0.5, "heavy cycle travel {c} mm");
-    }
-    let ratio = th.iter().sum::<f64>() / tl.iter().sum::<f64>();
+    let ratio = th[1] / tl[1];
     eprintln!(
-        "heavy / light travel per cycle: {ratio:.3}; tilt {:.3} deg vs {:.3} deg",
+        "heavy travel per cycle {th:?} mm, light {tl:?} mm; second-cycle ratio {ratio:.3}; \
+         tilt {:.3} deg vs {:.3} deg",
         max_tilt(&heavy),
         max_tilt(&light)
     );
-    assert!(ratio < 1.0, "heavy travels {ratio} x the light one");
     assert!(
-        max_tilt(&heavy) > 2.0 * max_tilt(&light),
+        th[1] > 0.05,
+        "the heavy robot must still move forward: {th:?} mm"
+    );
+    assert!(
+        ratio < 0.5,
+        "heavy travels {ratio} x the light one per cycle"
+    );
+    assert!(
+        max_tilt(&heavy) > 10.0 && max_tilt(&heavy) > 5.0 * max_tilt(&light),
         "heavy tilt {} deg vs light {} deg",
         max_tilt(&heavy),
         max_tilt(&light)
+    );
+    // the body rests on the wall, it does not pass through it: the lowest corner of
+    // either 14 x 8.5 mm segment stays within 0.2 mm of the wall (four times the
+    // static penetration of the whole weight on one corner, 0.46 N / K_G = 0.05 mm)
+    let mut lowest = f64::INFINITY;
+    for seg in ["rear", "front"] {
+        let (ys, angles) = (
+            heavy.col(&format!("{seg}_y_mm")),
+            heavy.col(&format!("{seg}_angle_deg")),
+        );
+        for (y, a) in ys.iter().zip(angles) {
+            let (s, c) = a.to_radians().sin_cos();
+            for (cx, cy) in [(-7.0, -4.25), (7.0, -4.25)] {
+                lowest = lowest.min(y + cx * s + cy * c);
+            }
+        }
+    }
+    eprintln!("heavy: lowest body corner y = {lowest:.4} mm");
+    assert!(
+        lowest > -0.2,
+        "a body corner went {lowest} mm into the wall"
     );
 }
 

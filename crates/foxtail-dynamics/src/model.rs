@@ -77,9 +77,9 @@ pub struct Segment {
     pub mass_kg: f64,
     /// Moment of inertia about the centre, kg m^2.
     pub inertia_kg_m2: f64,
-    /// Width (x extent), m, for drawing.
+    /// Width (x extent), m: drawing and the corners' wall contact.
     pub width_m: f64,
-    /// Height (y extent), m, for drawing.
+    /// Height (y extent), m: drawing and the corners' wall contact.
     pub height_m: f64,
 }
 
@@ -140,6 +140,9 @@ pub struct Model {
     pub gravity_m_s2: f64,
     /// Contact switched off (for conservation tests).
     pub contact_enabled: bool,
+    /// Contact law of the segments' four corners with the walls (None: bodies pass
+    /// through walls). Same law as the tips: eq. 1 normal force, eq. 2 friction.
+    pub body_contact: Option<ContactLaw>,
     /// Free coordinate index of each q (None if prescribed).
     pub free_of: Vec<Option<usize>>,
     /// q index of each free coordinate.
@@ -268,6 +271,37 @@ fn cholesky_solve(l: &[f64], n: usize, b: &mut [f64]) {
         }
         b[i] = s * l[i * n + i];
     }
+}
+
+/// The four corners of a segment in its own frame, m.
+fn segment_corners(seg: &Segment) -> [[f64; 2]; 4] {
+    let (w, h) = (0.5 * seg.width_m, 0.5 * seg.height_m);
+    [[-w, -h], [w, -h], [w, h], [-w, h]]
+}
+
+/// Contact force (x, y) on a point at `pos` moving at `vel` from whichever wall it
+/// penetrates (eq. 1 normal force, eq. 2 friction against the wall's x velocity, 0).
+fn wall_force(
+    law: &ContactLaw,
+    pos: [f64; 2],
+    vel: [f64; 2],
+    lower: ProfileValue,
+    upper: Option<ProfileValue>,
+) -> [f64; 2] {
+    let mut f = [0.0, 0.0];
+    let d = lower.value - pos[1];
+    if d > 0.0 {
+        let n = law.normal_force_n(d, lower.rate - vel[1]);
+        f = [law.friction_force_n(n, vel[0]), n];
+    }
+    if let Some(u) = upper {
+        let d = pos[1] - u.value;
+        if d > 0.0 {
+            let n = law.normal_force_n(d, vel[1] - u.rate);
+            f = [f[0] + law.friction_force_n(n, vel[0]), f[1] - n];
+        }
+    }
+    f
 }
 
 /// LU factorisation in place with partial pivoting (row-major n x n); `piv[k]` is the
@@ -588,6 +622,26 @@ impl Model {
                 }
                 ws.f[a] += p.jx[a] * (-seg.mass_kg * p.conv[0])
                     + p.jy[a] * (-seg.mass_kg * g - seg.mass_kg * p.conv[1]);
+            }
+            if let (true, Some(law)) = (self.contact_enabled, &self.body_contact) {
+                // the four corners against both walls (eq. 1 and 2), force at the corner
+                for corner in segment_corners(seg) {
+                    let rc = rot(p.psi, corner);
+                    let perp = [-rc[1], rc[0]];
+                    let pos = [p.r[0] + rc[0], p.r[1] + rc[1]];
+                    let vel = [
+                        p.vel[0] + p.psi_dot * perp[0],
+                        p.vel[1] + p.psi_dot * perp[1],
+                    ];
+                    let fe = wall_force(law, pos, vel, lower, upper);
+                    if fe == [0.0, 0.0] {
+                        continue;
+                    }
+                    let torque = perp[0] * fe[0] + perp[1] * fe[1];
+                    for a in 0..nb {
+                        ws.f[a] += p.jx[a] * fe[0] + p.jy[a] * fe[1] + p.jpsi[a] * torque;
+                    }
+                }
             }
         }
         // Joint springs and external forces on body coordinates.
@@ -974,6 +1028,16 @@ impl Model {
             kin += 0.5 * seg.mass_kg * (p.vel[0].powi(2) + p.vel[1].powi(2))
                 + 0.5 * seg.inertia_kg_m2 * p.psi_dot.powi(2);
             pot += seg.mass_kg * g * p.r[1];
+            if let (true, Some(law)) = (self.contact_enabled, &self.body_contact) {
+                for corner in segment_corners(seg) {
+                    let y = p.r[1] + rot(p.psi, corner)[1];
+                    let mut d = (lower.value - y).max(0.0).powi(2);
+                    if let Some(u) = upper {
+                        d += (y - u.value).max(0.0).powi(2);
+                    }
+                    pot += 0.5 * law.stiffness_n_per_m * d;
+                }
+            }
         }
         for (j, joint) in self.joints.iter().enumerate() {
             if let Some((k, _, rest)) = joint.spring {

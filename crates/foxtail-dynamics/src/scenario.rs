@@ -235,6 +235,11 @@ pub struct SimulationConfig {
     /// Optional early stop once a bristle slides steadily.
     #[serde(default)]
     pub stop_on_steady_slide: Option<SteadySlideStop>,
+    /// The segments' corners touch the walls through the same contact and friction law
+    /// as the bristle tips (default true), so a body pressed down by its weight lands on
+    /// the pipe wall instead of passing through it.
+    #[serde(default = "yes")]
+    pub body_wall_contact: bool,
     /// Switch contact off (conservation tests).
     #[serde(default = "yes")]
     pub contact: bool,
@@ -790,6 +795,7 @@ impl Scenario {
             upper_wall: self.walls.upper_mm.clone().map(|p| (p, 1e-3)),
             gravity_m_s2: self.gravity_m_s2,
             contact_enabled: sim.contact,
+            body_contact: sim.body_wall_contact.then_some(contact),
             free_of: Vec::new(),
             free_coords: Vec::new(),
             free_body: Vec::new(),
