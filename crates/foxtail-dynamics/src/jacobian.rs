@@ -10,7 +10,7 @@
 //! one solve with the already factorised `M` per column. The residual is block sparse:
 //! the rows of bristle `k` depend only on its own link coordinates and the body
 //! coordinates, and the body rows are sums of one term per bristle plus the segments'
-//! own term ([`Model::residual_parts`] keeps them apart). So the columns of link `j` of
+//! own term (`Model::residual_parts` keeps them apart). So the columns of link `j` of
 //! *every* bristle can be differenced together in one evaluation (a column colouring
 //! with as many colours as the longest bristle has links), and the body coordinates
 //! one at a time. For the 16-bristle x 5-link robot that is `2 (3 + 5) + 1 = 17`
