@@ -586,6 +586,9 @@ impl Model {
     /// (`mbb`, and per bristle `mkk` and the coupling factor `u`) at (t, q, q_dot), with the body forces also
     /// kept by origin (`fb_seg`/`mbb_seg`, `fb_br`) for [`Model::residual_parts`].
     ///
+    /// Rows of the body coordinates are formed for the free ones only (a prescribed
+    /// coordinate's row is never used); their columns are all there, for M_FP qdd_P.
+    ///
     /// With `positions == false` the position-only parts (mass blocks, link
     /// trigonometry) are kept from the previous call, which must have been at the same
     /// `q` (the structured Jacobian's velocity columns).
@@ -613,7 +616,7 @@ impl Model {
         // Segments: inertia, gravity, velocity-product terms.
         for (s, seg) in self.segments.iter().enumerate() {
             let p = &poses[s];
-            for a in 0..nb {
+            for &a in &self.free_body {
                 if positions {
                     for b in 0..nb {
                         ws.mbb[a * nb + b] += seg.mass_kg * (p.jx[a] * p.jx[b] + p.jy[a] * p.jy[b])
@@ -638,7 +641,7 @@ impl Model {
                         continue;
                     }
                     let torque = perp[0] * fe[0] + perp[1] * fe[1];
-                    for a in 0..nb {
+                    for &a in &self.free_body {
                         ws.f[a] += p.jx[a] * fe[0] + p.jy[a] * fe[1] + p.jpsi[a] * torque;
                     }
                 }
@@ -733,7 +736,7 @@ impl Model {
                     let d = up(j);
                     uk.extend_from_slice(&[w * d[0], w * d[1]]);
                 }
-                for a in 0..nb {
+                for &a in &self.free_body {
                     for b in 0..nb {
                         ws.mbb[a * nb + b] += nm * (jx[a] * jx[b] + jy[a] * jy[b]);
                     }
@@ -801,10 +804,10 @@ impl Model {
             let sum_acc = suffix;
             let fb = &mut ws.fb_br[k];
             fb.clear();
-            for a in 0..nb {
-                fb.push(
-                    jx[a] * (-m * sum_acc[0] + fe[0]) + jy[a] * (-m * sum_acc[1] - nm * g + fe[1]),
-                );
+            fb.resize(nb, 0.0);
+            for &a in &self.free_body {
+                fb[a] =
+                    jx[a] * (-m * sum_acc[0] + fe[0]) + jy[a] * (-m * sum_acc[1] - nm * g + fe[1]);
             }
             // springs and dampers (relative rotations)
             let psi_s = p.psi;
@@ -821,14 +824,14 @@ impl Model {
                 let torque = br.chain.spring_stiffness(i) * rel + br.damping_n_m_s[i] * rel_rate;
                 f[br.offset + i] -= torque;
                 if i == 0 {
-                    for a in 0..nb {
+                    for &a in &self.free_body {
                         fb[a] -= torque * side * p.jpsi[a];
                     }
                 } else {
                     f[br.offset + i - 1] += torque;
                 }
             }
-            for a in 0..nb {
+            for &a in &self.free_body {
                 f[a] += fb[a];
             }
         }
@@ -983,7 +986,7 @@ impl Model {
     ) {
         let nb = self.n_body();
         let qb = &qdd[..nb];
-        for a in 0..nb {
+        for &a in &self.free_body {
             let m = &ws.mbb_seg[a * nb..(a + 1) * nb];
             body[a] = ws.fb_seg[a] - m.iter().zip(qb).map(|(m, q)| m * q).sum::<f64>();
         }
@@ -1003,7 +1006,7 @@ impl Model {
                 uy += uk[2 * j + 1] * qk[j];
             }
             let out = &mut body[(k + 1) * nb..(k + 2) * nb];
-            for a in 0..nb {
+            for &a in &self.free_body {
                 out[a] = ws.fb_br[k][a] - jx[a] * (nm * ax + ux) - jy[a] * (nm * ay + uy);
             }
             for j in 0..n {
