@@ -59,6 +59,13 @@
 //!
 //! # Linear algebra
 //!
+//! A second-order system ([`OdeSystem::second_order_half`]: `y = (q, v)` with `q' = v`)
+//! has `J = [[0, I], [A, B]]`, and `(lambda - J) x = r` reduces exactly to
+//! `(lambda - B - A / lambda) x2 = r2 + A r1 / lambda`, `x1 = (r1 + x2) / lambda`
+//! (RADAU5's `M1 > 0` case): both factorisations are `m x m` instead of `2m x 2m`, 8x
+//! fewer flops, at the price of one product with `A` per solve. The 16-bristle robot
+//! (m = 83) uses it.
+//!
 //! The real system is factorised with faer's partial-pivoting LU on an `f64` matrix and the
 //! complex one with the same routine on a `c64` matrix, both through faer's low-level
 //! in-place API with sequential execution and workspace allocated once per [`integrate`]
