@@ -174,9 +174,7 @@ impl StructuredJacobian {
         }
 
         // da/dy = M^-1 dr/dy, column by column with the base factorisation
-        for (c, col) in self.cols.chunks_exact_mut(nf).enumerate() {
-            model.solve_free_sparse(&mut self.base, col, self.owner[c]);
-        }
+        model.solve_columns(&mut self.base, &mut self.cols, &self.owner);
         for i in 0..nf {
             let out = &mut jac[(nf + i) * ns..(nf + i + 1) * ns];
             for (c, o) in out.iter_mut().enumerate() {

@@ -970,6 +970,87 @@ impl Model {
         ws.rhs_b = rhs_b;
     }
 
+    /// Solve `M_FF x = b` in place for every column of the column-major `cols`
+    /// (`n_free` rows each) with the factors of [`Model::factor`]; `owner[c] = Some(k)`
+    /// says column `c`'s bristle blocks are zero except bristle `k`'s (the structured
+    /// Jacobian's link columns), which takes a short path: one block solve, the Schur
+    /// solve, then `x_k' = -W_k' P_k' x_b` for every other bristle.
+    pub(crate) fn solve_columns(
+        &self,
+        ws: &mut Workspace,
+        cols: &mut [f64],
+        owner: &[Option<usize>],
+    ) {
+        let nf = self.n_free();
+        let bfree = &self.free_body;
+        let nbf = bfree.len();
+        let nbr = self.bristles.len();
+        // per bristle: free offset and the attachment Jacobians on the free body
+        // coordinates, contiguous
+        let f0: Vec<usize> = self
+            .bristles
+            .iter()
+            .map(|b| self.free_of[b.offset].unwrap())
+            .collect();
+        let pf: Vec<f64> = (0..nbr)
+            .flat_map(|k| {
+                let (jx, jy) = (&ws.jpx[k], &ws.jpy[k]);
+                bfree
+                    .iter()
+                    .map(|&b| jx[b])
+                    .chain(bfree.iter().map(|&b| jy[b]))
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+        let fb: Vec<usize> = bfree.iter().map(|&a| self.free_of[a].unwrap()).collect();
+        let mut xb = vec![0.0; nbf];
+        for (c, col) in cols.chunks_exact_mut(nf).enumerate() {
+            let Some(k) = owner[c] else {
+                self.solve_free_sparse(ws, col, None);
+                continue;
+            };
+            let n = self.bristles[k].chain.n_links;
+            let h = &mut col[f0[k]..f0[k] + n];
+            cholesky_solve(&ws.mkk[k], n, h);
+            let uk = &ws.u[k];
+            let (mut ux, mut uy) = (0.0, 0.0);
+            for j in 0..n {
+                ux += uk[2 * j] * h[j];
+                uy += uk[2 * j + 1] * h[j];
+            }
+            let pk = &pf[k * 2 * nbf..(k + 1) * 2 * nbf];
+            for r in 0..nbf {
+                xb[r] = col[fb[r]] - pk[r] * ux - pk[nbf + r] * uy;
+            }
+            if nbf > 0 {
+                lu_solve_factored(&ws.schur, nbf, &ws.schur_piv, &mut xb);
+            }
+            for r in 0..nbf {
+                col[fb[r]] = xb[r];
+            }
+            for (k2, br) in self.bristles.iter().enumerate() {
+                let n2 = br.chain.n_links;
+                let p2 = &pf[k2 * 2 * nbf..(k2 + 1) * 2 * nbf];
+                let (mut sx, mut sy) = (0.0, 0.0);
+                for r in 0..nbf {
+                    sx += p2[r] * xb[r];
+                    sy += p2[nbf + r] * xb[r];
+                }
+                let w2 = &ws.w[k2];
+                let x2 = &mut col[f0[k2]..f0[k2] + n2];
+                if k2 == k {
+                    for (j, x) in x2.iter_mut().enumerate() {
+                        *x -= w2[2 * j] * sx + w2[2 * j + 1] * sy;
+                    }
+                } else {
+                    for (j, x) in x2.iter_mut().enumerate() {
+                        *x = -(w2[2 * j] * sx + w2[2 * j + 1] * sy);
+                    }
+                }
+            }
+        }
+    }
+
     /// The residual `r = f - M q_ddot` of the equations of motion at the accelerations
     /// `qdd` (all coordinates), after [`Model::assemble`], split by origin so that
     /// columns of its Jacobian can be differenced in groups: `link[i]` for every bristle
