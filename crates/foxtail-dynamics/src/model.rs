@@ -273,6 +273,15 @@ fn cholesky_solve(l: &[f64], n: usize, b: &mut [f64]) {
     }
 }
 
+/// `U^T x` for a bristle's coupling factor `U` (row-major n x 2): the force its link
+/// accelerations (or a right-hand side) put on the attachment point.
+#[inline]
+fn coupling_dot(u: &[f64], x: &[f64]) -> (f64, f64) {
+    u.chunks_exact(2)
+        .zip(x)
+        .fold((0.0, 0.0), |(a, b), (u, x)| (a + u[0] * x, b + u[1] * x))
+}
+
 /// The four corners of a segment in its own frame, m.
 fn segment_corners(seg: &Segment) -> [[f64; 2]; 4] {
     let (w, h) = (0.5 * seg.width_m, 0.5 * seg.height_m);
@@ -928,12 +937,7 @@ impl Model {
             }
             // h = D^-1 b_k, then b_b -= M_bF,k h = P^T (U^T h)
             cholesky_solve(&ws.mkk[k], n, h);
-            let uk = &ws.u[k];
-            let (mut ux, mut uy) = (0.0, 0.0);
-            for j in 0..n {
-                ux += uk[2 * j] * h[j];
-                uy += uk[2 * j + 1] * h[j];
-            }
+            let (ux, uy) = coupling_dot(&ws.u[k], h);
             let (jx, jy) = (&ws.jpx[k], &ws.jpy[k]);
             for (r, &a) in bfree.iter().enumerate() {
                 rhs_b[r] -= jx[a] * ux + jy[a] * uy;
@@ -1012,12 +1016,7 @@ impl Model {
             let n = self.bristles[k].chain.n_links;
             let h = &mut col[f0[k]..f0[k] + n];
             cholesky_solve(&ws.mkk[k], n, h);
-            let uk = &ws.u[k];
-            let (mut ux, mut uy) = (0.0, 0.0);
-            for j in 0..n {
-                ux += uk[2 * j] * h[j];
-                uy += uk[2 * j + 1] * h[j];
-            }
+            let (ux, uy) = coupling_dot(&ws.u[k], h);
             let pk = &pf[k * 2 * nbf..(k + 1) * 2 * nbf];
             for r in 0..nbf {
                 xb[r] = col[fb[r]] - pk[r] * ux - pk[nbf + r] * uy;
@@ -1081,11 +1080,7 @@ impl Model {
             let uk = &ws.u[k];
             let mkk = &ws.mkk[k];
             // M_bk qdd_k = P^T (U^T qdd_k); M_kb qdd_b = U (P qdd_b) = U (ax, ay)
-            let (mut ux, mut uy) = (0.0, 0.0);
-            for j in 0..n {
-                ux += uk[2 * j] * qk[j];
-                uy += uk[2 * j + 1] * qk[j];
-            }
+            let (ux, uy) = coupling_dot(uk, qk);
             let out = &mut body[(k + 1) * nb..(k + 2) * nb];
             for &a in &self.free_body {
                 out[a] = ws.fb_br[k][a] - jx[a] * (nm * ax + ux) - jy[a] * (nm * ay + uy);
