@@ -224,10 +224,21 @@ fn evaluations(c: &mut Criterion) {
     let mut sj = vec![0.0; n * n];
     // the dense one once more here: the filter may have skipped the benchmark above
     fd_jacobian(&mut ode, t, &y, &fx, &mut ytmp, &mut ftmp, &mut jac);
+    // As in the integrator, the Jacobian follows f(t, y) at the same point and reuses
+    // its factorised mass matrix (`jacobian_structured_cold` rebuilds it).
+    ode.rhs(t, &y, &mut fx);
     c.bench_function("jacobian_structured_robot_16x5", |b| {
         b.iter(|| {
             assert!(ode.jacobian(black_box(t), black_box(&y), &mut sj));
             black_box(&sj);
+        })
+    });
+    let mut cold = RobotOde::new(&rb.built.model);
+    let mut sj_cold = vec![0.0; n * n];
+    c.bench_function("jacobian_structured_cold_robot_16x5", |b| {
+        b.iter(|| {
+            assert!(cold.jacobian(black_box(t), black_box(&y), &mut sj_cold));
+            black_box(&sj_cold);
         })
     });
     let half = n / 2;

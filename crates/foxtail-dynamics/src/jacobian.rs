@@ -59,13 +59,8 @@ impl StructuredJacobian {
     /// untouched (they are `[0, I]`). Returns false if the mass matrix is singular at
     /// `y`.
     pub fn evaluate(&mut self, model: &Model, t: f64, y: &[f64], jac: &mut [f64]) -> bool {
-        let nf = model.n_free();
-        let nc = model.n_coords();
-        let nb = model.n_body();
-        let nbr = model.bristles.len();
-        let ns = 2 * nf;
         model.expand(t, y, &mut self.q, &mut self.qd, &mut self.qdd_p);
-        self.acc.resize(nf, 0.0);
+        self.acc.resize(model.n_free(), 0.0);
         if !model.accelerations_full(
             t,
             &self.q,
@@ -76,9 +71,50 @@ impl StructuredJacobian {
         ) {
             return false;
         }
+        let mut base = std::mem::take(&mut self.base);
+        let acc = std::mem::take(&mut self.acc);
+        self.differentiate(model, t, y, &mut base, &acc, jac);
+        self.base = base;
+        self.acc = acc;
+        true
+    }
+
+    /// [`Self::evaluate`] when the caller has just evaluated the accelerations `acc` at
+    /// `(t, y)` into `base` (the integrator asks for the Jacobian right after the
+    /// right-hand side at the same point): the factorised mass matrix in `base` is
+    /// reused instead of being rebuilt.
+    pub(crate) fn evaluate_factored(
+        &mut self,
+        model: &Model,
+        t: f64,
+        y: &[f64],
+        base: &mut Workspace,
+        acc: &[f64],
+        jac: &mut [f64],
+    ) {
+        model.expand(t, y, &mut self.q, &mut self.qd, &mut self.qdd_p);
+        self.differentiate(model, t, y, base, acc, jac);
+    }
+
+    /// The lower half of the Jacobian at the point expanded into `q`, `qd`, `qdd_p`,
+    /// with `base` assembled and factorised there and `acc` its accelerations.
+    fn differentiate(
+        &mut self,
+        model: &Model,
+        t: f64,
+        y: &[f64],
+        base: &mut Workspace,
+        acc: &[f64],
+        jac: &mut [f64],
+    ) {
+        let nf = model.n_free();
+        let nc = model.n_coords();
+        let nb = model.n_body();
+        let nbr = model.bristles.len();
+        let ns = 2 * nf;
         self.qdd.clear();
         self.qdd.extend((0..nc).map(|i| match model.free_of[i] {
-            Some(fi) => self.acc[fi],
+            Some(fi) => acc[fi],
             None => self.qdd_p[i],
         }));
         for v in [&mut self.link0, &mut self.link1] {
@@ -143,7 +179,7 @@ impl StructuredJacobian {
                 }
                 model.assemble(t, &self.q, &self.qd, &mut self.pert, half == 0);
                 model.residual_parts(&self.pert, &self.qdd, &mut self.link1, &mut self.body1);
-                let (base, target) = if half == 0 {
+                let (y_half, target) = if half == 0 {
                     (y, &mut self.q)
                 } else {
                     (&y[nf..], &mut self.qd)
@@ -155,7 +191,7 @@ impl StructuredJacobian {
                     }
                     let i = br.offset + j;
                     let fi = model.free_of[i].unwrap();
-                    let saved = base[fi];
+                    let saved = y_half[fi];
                     let delta = target[i] - saved;
                     target[i] = saved;
                     let c = half * nf + fi;
@@ -174,13 +210,12 @@ impl StructuredJacobian {
         }
 
         // da/dy = M^-1 dr/dy, column by column with the base factorisation
-        model.solve_columns(&mut self.base, &mut self.cols, &self.owner);
+        model.solve_columns(base, &mut self.cols, &self.owner);
         for i in 0..nf {
             let out = &mut jac[(nf + i) * ns..(nf + i + 1) * ns];
             for (c, o) in out.iter_mut().enumerate() {
                 *o = self.cols[c * nf + i];
             }
         }
-        true
     }
 }

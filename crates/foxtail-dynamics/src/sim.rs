@@ -23,6 +23,10 @@ pub struct RobotOde<'a> {
     /// finite-difference one (for comparisons).
     pub structured_jacobian: bool,
     sj: StructuredJacobian,
+    /// The point of the last successful right-hand side (whose factorised mass matrix
+    /// is still in `ws`), for the Jacobian that follows it.
+    last_t: f64,
+    last_y: Vec<f64>,
 }
 
 impl<'a> RobotOde<'a> {
@@ -35,6 +39,8 @@ impl<'a> RobotOde<'a> {
             singular: false,
             structured_jacobian: true,
             sj: StructuredJacobian::default(),
+            last_t: f64::NAN,
+            last_y: Vec::new(),
         }
     }
 
@@ -55,9 +61,13 @@ impl OdeSystem for RobotOde<'_> {
         let nf = self.model.n_free();
         if !self.model.accelerations(t, y, &mut self.acc, &mut self.ws) {
             self.singular = true;
+            self.last_t = f64::NAN;
             dy.fill(f64::NAN);
             return;
         }
+        self.last_t = t;
+        self.last_y.clear();
+        self.last_y.extend_from_slice(y);
         dy[..nf].copy_from_slice(&y[nf..2 * nf]);
         dy[nf..2 * nf].copy_from_slice(&self.acc);
     }
@@ -66,7 +76,11 @@ impl OdeSystem for RobotOde<'_> {
         if !self.structured_jacobian {
             return false;
         }
-        if !self.sj.evaluate(self.model, t, y, jac) {
+        if t == self.last_t && y == self.last_y.as_slice() {
+            // right after f(t, y): reuse its factorised mass matrix and accelerations
+            self.sj
+                .evaluate_factored(self.model, t, y, &mut self.ws, &self.acc, jac);
+        } else if !self.sj.evaluate(self.model, t, y, jac) {
             // singular mass matrix: the integrator reports the non-finite Jacobian
             self.singular = true;
             let nf = self.model.n_free();

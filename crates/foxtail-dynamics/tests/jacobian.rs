@@ -57,6 +57,20 @@ fn compare(name: &str, model: &foxtail_dynamics::Model, t: f64, y: &[f64]) {
         ode.jacobian(t, y, &mut sj),
         "{name}: structured Jacobian refused"
     );
+    // right after f(t, y) the Jacobian reuses that evaluation's factorised mass
+    // matrix: the same numbers
+    let mut f = vec![0.0; n];
+    ode.rhs(t, y, &mut f);
+    let mut again = vec![f64::NAN; n * n];
+    assert!(ode.jacobian(t, y, &mut again));
+    for i in n / 2 * n..n * n {
+        assert!(
+            (again[i] - sj[i]).abs() <= 1e-12 * sj[i].abs().max(1.0),
+            "{name}: entry {i}: after the rhs {} vs {}",
+            again[i],
+            sj[i]
+        );
+    }
     let tips = ode.tips_at(t, y);
     let contacts = tips.iter().filter(|tp| tp.normal_force_n > 0.0).count();
     assert!(
