@@ -27,8 +27,6 @@ use crate::model::{Model, Workspace};
 /// Buffers for [`StructuredJacobian::evaluate`], reused across calls.
 #[derive(Debug, Clone, Default)]
 pub struct StructuredJacobian {
-    /// The base point: assembled and factorised.
-    base: Workspace,
     /// Perturbed assemblies (never factorised).
     pert: Workspace,
     q: Vec<f64>,
@@ -36,7 +34,6 @@ pub struct StructuredJacobian {
     qdd_p: Vec<f64>,
     /// Accelerations of every coordinate at the base point.
     qdd: Vec<f64>,
-    acc: Vec<f64>,
     /// Residual parts at the base point and at a perturbed one.
     link0: Vec<f64>,
     body0: Vec<f64>,
@@ -55,35 +52,12 @@ fn increment(y: f64) -> f64 {
 
 impl StructuredJacobian {
     /// Fill rows `nf..2 nf` of the row-major `2 nf x 2 nf` Jacobian `jac` of the state
-    /// `y = (q_F, v_F)` at time `t` (`nf` = free coordinates). Rows `0..nf` are left
-    /// untouched (they are `[0, I]`). Returns false if the mass matrix is singular at
-    /// `y`.
-    pub fn evaluate(&mut self, model: &Model, t: f64, y: &[f64], jac: &mut [f64]) -> bool {
-        model.expand(t, y, &mut self.q, &mut self.qd, &mut self.qdd_p);
-        self.acc.resize(model.n_free(), 0.0);
-        if !model.accelerations_full(
-            t,
-            &self.q,
-            &self.qd,
-            &self.qdd_p,
-            &mut self.acc,
-            &mut self.base,
-        ) {
-            return false;
-        }
-        let mut base = std::mem::take(&mut self.base);
-        let acc = std::mem::take(&mut self.acc);
-        self.differentiate(model, t, y, &mut base, &acc, jac);
-        self.base = base;
-        self.acc = acc;
-        true
-    }
-
-    /// [`Self::evaluate`] when the caller has just evaluated the accelerations `acc` at
-    /// `(t, y)` into `base` (the integrator asks for the Jacobian right after the
-    /// right-hand side at the same point): the factorised mass matrix in `base` is
-    /// reused instead of being rebuilt.
-    pub(crate) fn evaluate_factored(
+    /// `y = (q_F, v_F)` at time `t` (`nf` = free coordinates); rows `0..nf` are left
+    /// untouched (they are `[0, I]`). `base` and `acc` must come from
+    /// [`Model::accelerations`] at the same `(t, y)`: its factorised mass matrix is
+    /// reused for the column solves (the integrator asks for the Jacobian right after
+    /// the right-hand side at the same point).
+    pub fn evaluate(
         &mut self,
         model: &Model,
         t: f64,
@@ -93,20 +67,6 @@ impl StructuredJacobian {
         jac: &mut [f64],
     ) {
         model.expand(t, y, &mut self.q, &mut self.qd, &mut self.qdd_p);
-        self.differentiate(model, t, y, base, acc, jac);
-    }
-
-    /// The lower half of the Jacobian at the point expanded into `q`, `qd`, `qdd_p`,
-    /// with `base` assembled and factorised there and `acc` its accelerations.
-    fn differentiate(
-        &mut self,
-        model: &Model,
-        t: f64,
-        y: &[f64],
-        base: &mut Workspace,
-        acc: &[f64],
-        jac: &mut [f64],
-    ) {
         let nf = model.n_free();
         let nc = model.n_coords();
         let nb = model.n_body();

@@ -190,13 +190,10 @@ pub struct Workspace {
     mbb: Vec<f64>,
     // per bristle: M_kk (n x n); the coupling M_bk = P^T U^T is rank 2 (the links see
     // the body only through the attachment point): U (n x 2, row-major) here, P = the
-    // attachment Jacobians `jpx`, `jpy`; W = M_kk^-1 U (n x 2) and C = U^T W (2 x 2,
-    // symmetric: xx, xy, yy)
+    // attachment Jacobians `jpx`, `jpy`; W = M_kk^-1 U (n x 2)
     mkk: Vec<Vec<f64>>,
     u: Vec<Vec<f64>>,
     w: Vec<Vec<f64>>,
-    c: Vec<[f64; 3]>,
-    h: Vec<Vec<f64>>,
     // per bristle: (sin, cos) of its link angles
     trig: Vec<Vec<(f64, f64)>>,
     acc: Vec<[f64; 2]>,
@@ -213,7 +210,6 @@ pub struct Workspace {
     fb_seg: Vec<f64>,
     mbb_seg: Vec<f64>,
     fb_br: Vec<Vec<f64>>,
-    nonzero: Vec<bool>,
     /// Tip forces of the last evaluation.
     pub tips: Vec<TipForces>,
 }
@@ -288,8 +284,25 @@ fn segment_corners(seg: &Segment) -> [[f64; 2]; 4] {
     [[-w, -h], [w, -h], [w, h], [-w, h]]
 }
 
-/// Contact force (x, y) on a point at `pos` moving at `vel` from whichever wall it
-/// penetrates (eq. 1 normal force, eq. 2 friction against the wall's x velocity, 0).
+/// Normal and friction force (N, N) on a point at `pos` moving at `vel` from one wall
+/// (eq. 1 and 2): penetration into the wall on `side`'s side of it, friction against
+/// the wall's x velocity (0). The force on the point is (friction, side.sign() normal).
+fn wall_contact(
+    law: &ContactLaw,
+    side: Side,
+    wall: ProfileValue,
+    pos: [f64; 2],
+    vel: [f64; 2],
+) -> (f64, f64) {
+    let (d, d_rate) = match side {
+        Side::Lower => (wall.value - pos[1], wall.rate - vel[1]),
+        Side::Upper => (pos[1] - wall.value, vel[1] - wall.rate),
+    };
+    let normal = law.normal_force_n(d, d_rate);
+    (normal, law.friction_force_n(normal, vel[0]))
+}
+
+/// Contact force (x, y) on a body corner from both walls.
 fn wall_force(
     law: &ContactLaw,
     pos: [f64; 2],
@@ -298,16 +311,10 @@ fn wall_force(
     upper: Option<ProfileValue>,
 ) -> [f64; 2] {
     let mut f = [0.0, 0.0];
-    let d = lower.value - pos[1];
-    if d > 0.0 {
-        let n = law.normal_force_n(d, lower.rate - vel[1]);
-        f = [law.friction_force_n(n, vel[0]), n];
-    }
-    if let Some(u) = upper {
-        let d = pos[1] - u.value;
-        if d > 0.0 {
-            let n = law.normal_force_n(d, vel[1] - u.rate);
-            f = [f[0] + law.friction_force_n(n, vel[0]), f[1] - n];
+    for (side, wall) in [(Side::Lower, Some(lower)), (Side::Upper, upper)] {
+        if let Some(wall) = wall {
+            let (normal, friction) = wall_contact(law, side, wall, pos, vel);
+            f = [f[0] + friction, f[1] + side.sign() * normal];
         }
     }
     f
@@ -679,8 +686,6 @@ impl Model {
         ws.mkk.resize(nbr, Vec::new());
         ws.u.resize(nbr, Vec::new());
         ws.w.resize(nbr, Vec::new());
-        ws.c.resize(nbr, [0.0; 3]);
-        ws.h.resize(nbr, Vec::new());
         ws.tips.resize(nbr, TipForces::default());
         ws.trig.resize(nbr, Vec::new());
         ws.jpx.resize(nbr, Vec::new());
@@ -783,12 +788,7 @@ impl Model {
                     Side::Upper => upper,
                 };
                 if let Some(wall) = wall {
-                    let (d, d_rate) = match br.side {
-                        Side::Lower => (wall.value - tip[1], wall.rate - vtip[1]),
-                        Side::Upper => (tip[1] - wall.value, vtip[1] - wall.rate),
-                    };
-                    let normal = br.contact.normal_force_n(d, d_rate);
-                    let friction = br.contact.friction_force_n(normal, vtip[0]);
+                    let (normal, friction) = wall_contact(&br.contact, br.side, wall, tip, vtip);
                     fe = [friction, side * normal];
                     tipf.normal_force_n = normal;
                     tipf.friction_force_n = friction;
@@ -890,7 +890,6 @@ impl Model {
                 cc[1] += uk[2 * j] * wk[2 * j + 1];
                 cc[2] += uk[2 * j + 1] * wk[2 * j + 1];
             }
-            ws.c[k] = cc;
             let (jx, jy) = (&ws.jpx[k], &ws.jpy[k]);
             for (r, &a) in bfree.iter().enumerate() {
                 let ta = [cc[0] * jx[a] + cc[1] * jy[a], cc[1] * jx[a] + cc[2] * jy[a]];
@@ -906,36 +905,27 @@ impl Model {
 
     /// Solve `M_FF x = b` in place (free-indexed) with the factors of [`Model::factor`].
     pub(crate) fn solve_free(&self, ws: &mut Workspace, x: &mut [f64]) {
-        self.solve_free_sparse(ws, x, None);
+        self.solve_free_blocks(ws, x, 0..self.bristles.len());
     }
 
-    /// [`Model::solve_free`] for a right-hand side whose bristle blocks are all zero
-    /// except possibly that of bristle `only` (a column of the structured Jacobian).
-    pub(crate) fn solve_free_sparse(&self, ws: &mut Workspace, x: &mut [f64], only: Option<usize>) {
+    /// [`Model::solve_free`] for a right-hand side whose bristle blocks are zero outside
+    /// `nonzero` (the structured Jacobian's link columns touch one bristle).
+    fn solve_free_blocks(
+        &self,
+        ws: &mut Workspace,
+        x: &mut [f64],
+        nonzero: impl Iterator<Item = usize>,
+    ) {
         let bfree = &self.free_body;
         let nbf = bfree.len();
         let mut rhs_b = std::mem::take(&mut ws.rhs_b);
         rhs_b.clear();
         rhs_b.extend(bfree.iter().map(|&a| x[self.free_of[a].unwrap()]));
-        let nbr = self.bristles.len();
-        ws.h.resize(nbr, Vec::new());
-        ws.nonzero.resize(nbr, false);
-        for (k, br) in self.bristles.iter().enumerate() {
-            if only.is_some_and(|o| o != k) {
-                ws.nonzero[k] = false;
-                continue;
-            }
-            let n = br.chain.n_links;
-            let f0 = self.free_of[br.offset].unwrap();
-            let h = &mut ws.h[k];
-            h.clear();
-            h.extend_from_slice(&x[f0..f0 + n]);
-            let nz = h.iter().any(|v| *v != 0.0);
-            ws.nonzero[k] = nz;
-            if !nz {
-                continue;
-            }
-            // h = D^-1 b_k, then b_b -= M_bF,k h = P^T (U^T h)
+        for k in nonzero {
+            let n = self.bristles[k].chain.n_links;
+            let f0 = self.free_of[self.bristles[k].offset].unwrap();
+            // h = D^-1 b_k in place, then b_b -= M_bF,k h = P^T (U^T h)
+            let h = &mut x[f0..f0 + n];
             cholesky_solve(&ws.mkk[k], n, h);
             let (ux, uy) = coupling_dot(&ws.u[k], h);
             let (jx, jy) = (&ws.jpx[k], &ws.jpy[k]);
@@ -952,7 +942,7 @@ impl Model {
         for (k, br) in self.bristles.iter().enumerate() {
             let n = br.chain.n_links;
             let f0 = self.free_of[br.offset].unwrap();
-            // x_k = h - W (P x_b)
+            // x_k = h - W (P x_b) (h = 0 for the blocks left out above)
             let (jx, jy) = (&ws.jpx[k], &ws.jpy[k]);
             let (mut sx, mut sy) = (0.0, 0.0);
             for (c, &b) in bfree.iter().enumerate() {
@@ -960,92 +950,28 @@ impl Model {
                 sy += jy[b] * rhs_b[c];
             }
             let wk = &ws.w[k];
-            let xk = &mut x[f0..f0 + n];
-            if ws.nonzero[k] {
-                for (j, (x, h)) in xk.iter_mut().zip(&ws.h[k]).enumerate() {
-                    *x = h - wk[2 * j] * sx - wk[2 * j + 1] * sy;
-                }
-            } else {
-                for (j, x) in xk.iter_mut().enumerate() {
-                    *x = -wk[2 * j] * sx - wk[2 * j + 1] * sy;
-                }
+            for (j, x) in x[f0..f0 + n].iter_mut().enumerate() {
+                *x -= wk[2 * j] * sx + wk[2 * j + 1] * sy;
             }
         }
         ws.rhs_b = rhs_b;
     }
 
     /// Solve `M_FF x = b` in place for every column of the column-major `cols`
-    /// (`n_free` rows each) with the factors of [`Model::factor`]; `owner[c] = Some(k)`
-    /// says column `c`'s bristle blocks are zero except bristle `k`'s (the structured
-    /// Jacobian's link columns), which takes a short path: one block solve, the Schur
-    /// solve, then `x_k' = -W_k' P_k' x_b` for every other bristle.
+    /// (`n_free` rows each); `owner[c] = Some(k)` says column `c`'s bristle blocks are
+    /// zero except bristle `k`'s (the structured Jacobian's link columns), so only that
+    /// block is eliminated.
     pub(crate) fn solve_columns(
         &self,
         ws: &mut Workspace,
         cols: &mut [f64],
         owner: &[Option<usize>],
     ) {
-        let nf = self.n_free();
-        let bfree = &self.free_body;
-        let nbf = bfree.len();
         let nbr = self.bristles.len();
-        // per bristle: free offset and the attachment Jacobians on the free body
-        // coordinates, contiguous
-        let f0: Vec<usize> = self
-            .bristles
-            .iter()
-            .map(|b| self.free_of[b.offset].unwrap())
-            .collect();
-        let pf: Vec<f64> = (0..nbr)
-            .flat_map(|k| {
-                let (jx, jy) = (&ws.jpx[k], &ws.jpy[k]);
-                bfree
-                    .iter()
-                    .map(|&b| jx[b])
-                    .chain(bfree.iter().map(|&b| jy[b]))
-                    .collect::<Vec<_>>()
-            })
-            .collect();
-        let fb: Vec<usize> = bfree.iter().map(|&a| self.free_of[a].unwrap()).collect();
-        let mut xb = vec![0.0; nbf];
-        for (c, col) in cols.chunks_exact_mut(nf).enumerate() {
-            let Some(k) = owner[c] else {
-                self.solve_free_sparse(ws, col, None);
-                continue;
-            };
-            let n = self.bristles[k].chain.n_links;
-            let h = &mut col[f0[k]..f0[k] + n];
-            cholesky_solve(&ws.mkk[k], n, h);
-            let (ux, uy) = coupling_dot(&ws.u[k], h);
-            let pk = &pf[k * 2 * nbf..(k + 1) * 2 * nbf];
-            for r in 0..nbf {
-                xb[r] = col[fb[r]] - pk[r] * ux - pk[nbf + r] * uy;
-            }
-            if nbf > 0 {
-                lu_solve_factored(&ws.schur, nbf, &ws.schur_piv, &mut xb);
-            }
-            for r in 0..nbf {
-                col[fb[r]] = xb[r];
-            }
-            for (k2, br) in self.bristles.iter().enumerate() {
-                let n2 = br.chain.n_links;
-                let p2 = &pf[k2 * 2 * nbf..(k2 + 1) * 2 * nbf];
-                let (mut sx, mut sy) = (0.0, 0.0);
-                for r in 0..nbf {
-                    sx += p2[r] * xb[r];
-                    sy += p2[nbf + r] * xb[r];
-                }
-                let w2 = &ws.w[k2];
-                let x2 = &mut col[f0[k2]..f0[k2] + n2];
-                if k2 == k {
-                    for (j, x) in x2.iter_mut().enumerate() {
-                        *x -= w2[2 * j] * sx + w2[2 * j + 1] * sy;
-                    }
-                } else {
-                    for (j, x) in x2.iter_mut().enumerate() {
-                        *x = -(w2[2 * j] * sx + w2[2 * j + 1] * sy);
-                    }
-                }
+        for (col, own) in cols.chunks_exact_mut(self.n_free()).zip(owner) {
+            match *own {
+                Some(k) => self.solve_free_blocks(ws, col, k..k + 1),
+                None => self.solve_free_blocks(ws, col, 0..nbr),
             }
         }
     }

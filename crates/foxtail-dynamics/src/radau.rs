@@ -539,42 +539,33 @@ impl Linear {
         let n = self.n;
         self.fac1 = fac1;
         self.lam = c64::new(alphn, betan);
-        match self.half {
-            None => {
-                for j in 0..n {
-                    let col = self.e1.col_as_slice_mut(j);
-                    for (i, c) in col.iter_mut().enumerate() {
-                        *c = -jac[i * n + j];
-                    }
-                    col[j] += fac1;
-                    let col = self.e2.col_as_slice_mut(j);
-                    for (i, c) in col.iter_mut().enumerate() {
-                        *c = c64::new(-jac[i * n + j], 0.0);
-                    }
-                    col[j] = c64::new(col[j].re + alphn, betan);
-                }
-            }
+        // (lambda - B - A / lambda) for the reduced form; lambda - J (A = 0) otherwise
+        let (stride, off) = match self.half {
+            None => (n, 0),
             Some(m) => {
-                // rows m.. of the 2m x 2m Jacobian: [A | B]
-                let row = |i: usize| &jac[(m + i) * 2 * m..(m + i + 1) * 2 * m];
+                // rows m.. of the 2m x 2m Jacobian are [A | B]
                 for i in 0..m {
-                    self.a_blk[i * m..(i + 1) * m].copy_from_slice(&row(i)[..m]);
+                    let row = &jac[(m + i) * 2 * m..(m + i) * 2 * m + m];
+                    self.a_blk[i * m..(i + 1) * m].copy_from_slice(row);
                 }
-                let inv1 = 1.0 / fac1;
-                let inv2 = self.lam.inv();
-                for j in 0..m {
-                    let col = self.e1.col_as_slice_mut(j);
-                    for (i, c) in col.iter_mut().enumerate() {
-                        *c = -row(i)[m + j] - self.a_blk[i * m + j] * inv1;
-                    }
-                    col[j] += fac1;
-                    let col = self.e2.col_as_slice_mut(j);
-                    for (i, c) in col.iter_mut().enumerate() {
-                        *c = c64::new(-row(i)[m + j], 0.0) - inv2 * self.a_blk[i * m + j];
-                    }
-                    col[j] += self.lam;
-                }
+                (2 * m, m)
             }
+        };
+        let b = |i: usize, j: usize| jac[(off + i) * stride + off + j];
+        let a_blk = &self.a_blk;
+        let a = |i: usize, j: usize| if off > 0 { a_blk[i * n + j] } else { 0.0 };
+        let (inv1, inv2) = (1.0 / fac1, self.lam.inv());
+        for j in 0..n {
+            let col = self.e1.col_as_slice_mut(j);
+            for (i, c) in col.iter_mut().enumerate() {
+                *c = -b(i, j) - a(i, j) * inv1;
+            }
+            col[j] += fac1;
+            let col = self.e2.col_as_slice_mut(j);
+            for (i, c) in col.iter_mut().enumerate() {
+                *c = c64::new(-b(i, j), 0.0) - inv2 * a(i, j);
+            }
+            col[j] += self.lam;
         }
         factor::lu_in_place(
             self.e1.as_mut(),

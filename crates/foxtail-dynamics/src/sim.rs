@@ -44,6 +44,20 @@ impl<'a> RobotOde<'a> {
         }
     }
 
+    /// Accelerations at (t, y) into `acc`, the factorised mass matrix left in `ws`;
+    /// false (and `singular` set) if the mass matrix is singular.
+    fn accelerate(&mut self, t: f64, y: &[f64]) -> bool {
+        if !self.model.accelerations(t, y, &mut self.acc, &mut self.ws) {
+            self.singular = true;
+            self.last_t = f64::NAN;
+            return false;
+        }
+        self.last_t = t;
+        self.last_y.clear();
+        self.last_y.extend_from_slice(y);
+        true
+    }
+
     /// Tip forces after evaluating the right-hand side at (t, y).
     pub fn tips_at(&mut self, t: f64, y: &[f64]) -> Vec<TipForces> {
         let mut dy = vec![0.0; y.len()];
@@ -59,15 +73,10 @@ impl OdeSystem for RobotOde<'_> {
 
     fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
         let nf = self.model.n_free();
-        if !self.model.accelerations(t, y, &mut self.acc, &mut self.ws) {
-            self.singular = true;
-            self.last_t = f64::NAN;
+        if !self.accelerate(t, y) {
             dy.fill(f64::NAN);
             return;
         }
-        self.last_t = t;
-        self.last_y.clear();
-        self.last_y.extend_from_slice(y);
         dy[..nf].copy_from_slice(&y[nf..2 * nf]);
         dy[nf..2 * nf].copy_from_slice(&self.acc);
     }
@@ -76,16 +85,17 @@ impl OdeSystem for RobotOde<'_> {
         if !self.structured_jacobian {
             return false;
         }
-        if t == self.last_t && y == self.last_y.as_slice() {
-            // right after f(t, y): reuse its factorised mass matrix and accelerations
-            self.sj
-                .evaluate_factored(self.model, t, y, &mut self.ws, &self.acc, jac);
-        } else if !self.sj.evaluate(self.model, t, y, jac) {
+        // right after f(t, y) (the integrator's order) its factorised mass matrix and
+        // accelerations are reused; otherwise evaluate them here
+        let fresh = t == self.last_t && y == self.last_y.as_slice();
+        if !fresh && !self.accelerate(t, y) {
             // singular mass matrix: the integrator reports the non-finite Jacobian
-            self.singular = true;
             let nf = self.model.n_free();
             jac[nf * 2 * nf..].fill(f64::NAN);
+            return true;
         }
+        self.sj
+            .evaluate(self.model, t, y, &mut self.ws, &self.acc, jac);
         true
     }
 
