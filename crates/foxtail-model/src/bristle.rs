@@ -266,6 +266,31 @@ impl LinkageSpring {
         );
     }
 
+    /// The Hessian of elastic + gravity energy is tridiagonal (each linkage spring
+    /// joins neighbouring links, gravity acts link by link): add its diagonal into
+    /// `diag` (one value per link) and its off-diagonal H_{i,i+1} = H_{i+1,i} into
+    /// `off` (one fewer), with `cos theta_j` supplied.
+    pub fn add_potential_hessian_tridiagonal_trig(
+        &self,
+        cos_theta: impl IntoIterator<Item = f64>,
+        g_m_s2: f64,
+        diag: &mut [f64],
+        off: &mut [f64],
+    ) {
+        let links = diag.len();
+        let (k1, ke) = (self.k_root_n_m_per_rad, self.k_else_n_m_per_rad);
+        diag[0] += k1;
+        for i in 1..links {
+            diag[i] += ke;
+            diag[i - 1] += ke;
+            off[i - 1] -= ke;
+        }
+        let mgl = self.link_mass_kg * g_m_s2 * self.link_length_m;
+        for (j, c) in cos_theta.into_iter().take(links).enumerate() {
+            diag[j] += mgl * c * ((links - j) as f64 - 0.5);
+        }
+    }
+
     /// [`Self::add_potential_hessian_strided`] for `links` links with `cos theta_j`
     /// supplied.
     pub fn add_potential_hessian_strided_trig(
@@ -276,18 +301,15 @@ impl LinkageSpring {
         hess: &mut [f64],
         stride: usize,
     ) {
-        let n = stride;
-        let (k1, ke) = (self.k_root_n_m_per_rad, self.k_else_n_m_per_rad);
-        hess[0] += k1;
-        for i in 1..links {
-            hess[i * n + i] += ke;
-            hess[(i - 1) * n + (i - 1)] += ke;
-            hess[i * n + i - 1] -= ke;
-            hess[(i - 1) * n + i] -= ke;
-        }
-        let mgl = self.link_mass_kg * g_m_s2 * self.link_length_m;
-        for (j, c) in cos_theta.into_iter().take(links).enumerate() {
-            hess[j * n + j] += mgl * c * ((links - j) as f64 - 0.5);
+        let mut diag = vec![0.0; links];
+        let mut off = vec![0.0; links.saturating_sub(1)];
+        self.add_potential_hessian_tridiagonal_trig(cos_theta, g_m_s2, &mut diag, &mut off);
+        for i in 0..links {
+            hess[i * stride + i] += diag[i];
+            if i + 1 < links {
+                hess[i * stride + i + 1] += off[i];
+                hess[(i + 1) * stride + i] += off[i];
+            }
         }
     }
 

@@ -11,6 +11,7 @@
 //! - [`contact`]: the Kelvin-Voigt normal force (eq. 1) and regularised Coulomb
 //!   friction (eq. 2) as pure functions with their derivatives.
 //! - [`config`]: the JSON description of a bristle setup, validated at load.
+//! - [`trig`]: the sine-cosine pair of the solvers' inner loops.
 //!
 //! Frames and signs follow `MODEL.md`: x forward, y up, link angles measured from
 //! the wall's inward normal, positive when the link leans backward.
@@ -20,6 +21,7 @@ pub mod config;
 pub mod contact;
 pub mod error;
 pub mod material;
+pub mod trig;
 
 pub use bristle::{BristleGeometry, LinkageSpring};
 pub use config::{BristleSetup, BristleSetupConfig, TABLE1_JSON};

@@ -8,7 +8,8 @@ use std::hint::black_box;
 use criterion::{criterion_group, criterion_main, Criterion};
 use foxtail_model::config::BristleSetupConfig;
 use foxtail_model::BristleSetup;
-use foxtail_statics::linalg::{faer_solve, SmallLu};
+use foxtail_statics::equilibrium::tangent_stiffness;
+use foxtail_statics::linalg::{faer_eigenvalues, faer_solve, hessenberg_qr_eigenvalues, SmallLu};
 use foxtail_statics::sweep::{force_ratio_map, linspace, HeightSpec, SweepParam};
 use foxtail_statics::{
     equilibrium_report, force_ratio_at_height, reference_height_m, Ground, NewtonWorkspace,
@@ -93,9 +94,24 @@ fn lu(c: &mut Criterion) {
     });
 }
 
+/// The stability verdict's eigenvalues: the Hessenberg QR of `linalg` against
+/// faer's general solver, on the tangent stiffness of a sliding 10-link bristle.
+fn eigen(c: &mut Criterion) {
+    let setup = BristleSetup::table1();
+    let n = setup.linkage.n_links;
+    let theta: Vec<f64> = (0..n).map(|i| 0.26 - 0.07 * i as f64).collect();
+    let k = tangent_stiffness(&setup, &theta, 0.07, 0.4, setup.contact.stiffness_n_per_m);
+    c.bench_function("eigenvalues_hessenberg_qr_10x10", |b| {
+        b.iter(|| black_box(hessenberg_qr_eigenvalues(black_box(&k), n)))
+    });
+    c.bench_function("eigenvalues_faer_10x10", |b| {
+        b.iter(|| black_box(faer_eigenvalues(black_box(&k), n)))
+    });
+}
+
 criterion_group! {
     name = benches;
     config = Criterion::default();
-    targets = equilibrium, map, lu
+    targets = equilibrium, map, lu, eigen
 }
 criterion_main!(benches);

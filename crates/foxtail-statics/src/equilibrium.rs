@@ -13,7 +13,9 @@ use foxtail_model::BristleSetup;
 use serde::Serialize;
 
 use crate::linalg::{eigenvalues, symmetric_eigenvalues};
-use crate::newton::{newton_solve, NewtonReport, NewtonSettings, NewtonWorkspace};
+use crate::newton::{
+    newton_solve, newton_solve_until, NewtonReport, NewtonSettings, NewtonWorkspace,
+};
 use crate::system::{EquilibriumSystem, NormalMode, TangentialMode};
 
 /// The three tip-load cases of MODEL.md.
@@ -153,13 +155,14 @@ pub fn tangent_stiffness(
         .add_potential_hessian(theta, setup.gravity_m_s2, &mut k);
     let fx = ratio * normal_n;
     let active = normal_n > 0.0;
+    let sines: Vec<f64> = theta.iter().map(|t| t.sin()).collect();
     for i in 0..n {
         let (si, ci) = theta[i].sin_cos();
         k[i * n + i] += l * (-fx * si - normal_n * ci);
         if active {
             let a = l * (ratio * ci - si);
-            for (j, tj) in theta.iter().enumerate() {
-                k[i * n + j] += -a * k_contact * l * tj.sin();
+            for (j, sj) in sines.iter().enumerate() {
+                k[i * n + j] += -a * k_contact * l * sj;
             }
         }
     }
@@ -267,7 +270,8 @@ pub fn start_shapes(setup: &BristleSetup, body_height_m: f64) -> Vec<Vec<f64>> {
 }
 
 /// Every distinct equilibrium found from the start shapes for `case`, plus any
-/// extra starts (e.g. the states a quasi-static path reached).
+/// extra starts (e.g. the states a quasi-static path reached), lowest energy first.
+#[allow(clippy::too_many_arguments)]
 pub fn branch_search(
     setup: &BristleSetup,
     ground: Ground,
@@ -278,6 +282,40 @@ pub fn branch_search(
     distinct_tolerance_rad: f64,
     ws: &mut NewtonWorkspace,
 ) -> Vec<Equilibrium> {
+    let mut found = Vec::new();
+    let shapes = start_shapes(setup, body_height_m);
+    let starts = extra_starts
+        .iter()
+        .copied()
+        .chain(shapes.iter().map(|s| s.as_slice()));
+    extend_branch_search(
+        setup,
+        ground,
+        body_height_m,
+        case,
+        starts,
+        settings,
+        distinct_tolerance_rad,
+        ws,
+        &mut found,
+    );
+    found
+}
+
+/// Add to `found` (equilibria of `case` at this height) every distinct one reached
+/// from `starts`, and sort the whole by energy.
+#[allow(clippy::too_many_arguments)]
+pub fn extend_branch_search<'s>(
+    setup: &BristleSetup,
+    ground: Ground,
+    body_height_m: f64,
+    case: LoadCase,
+    starts: impl IntoIterator<Item = &'s [f64]>,
+    settings: &NewtonSettings,
+    distinct_tolerance_rad: f64,
+    ws: &mut NewtonWorkspace,
+    found: &mut Vec<Equilibrium>,
+) {
     let n = setup.linkage.n_links;
     let ratio = case.friction_ratio(setup.contact.mu_k);
     let sys = EquilibriumSystem::new(
@@ -285,16 +323,26 @@ pub fn branch_search(
         ground.normal_mode(body_height_m),
         TangentialMode::Ratio(ratio),
     );
-    let mut found: Vec<Equilibrium> = Vec::new();
-    let mut starts: Vec<Vec<f64>> = extra_starts.iter().map(|s| s.to_vec()).collect();
-    starts.extend(start_shapes(setup, body_height_m));
     let mut z = vec![0.0; sys.dim()];
     for start in starts {
         z[..n].copy_from_slice(&start[..n]);
         if sys.dim() > n {
             z[n] = 1e-3;
         }
-        let rep = newton_solve(&sys, &mut z, ws, settings);
+        // An iterate this close to a known equilibrium, with a residual this small,
+        // is in Newton's quadratic range: it would converge there (it is within
+        // 1e-4 rad of it; two distinct equilibria come that close only at a fold,
+        // where they are about to merge), so the start is a duplicate.
+        let near = |z: &[f64], res: f64| {
+            res < 1e-4
+                && found.iter().any(|e| {
+                    e.angles_rad
+                        .iter()
+                        .zip(&z[..n])
+                        .all(|(a, b)| (a - b).abs() < 1e-4)
+                })
+        };
+        let rep = newton_solve_until(&sys, &mut z, ws, settings, near);
         if !rep.converged || (rep.tip.normal_force_n <= 0.0 && case != LoadCase::Neutral) {
             continue;
         }
@@ -312,7 +360,6 @@ pub fn branch_search(
         }
     }
     found.sort_by(|a, b| a.energy_j.total_cmp(&b.energy_j));
-    found
 }
 
 /// Solve one equilibrium from a start shape.

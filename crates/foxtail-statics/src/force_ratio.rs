@@ -5,7 +5,9 @@
 use foxtail_model::BristleSetup;
 use serde::Serialize;
 
-use crate::equilibrium::{branch_search, solve_equilibrium, Branch, Equilibrium, Ground, LoadCase};
+use crate::equilibrium::{
+    branch_search, extend_branch_search, solve_equilibrium, Branch, Equilibrium, Ground, LoadCase,
+};
 use crate::minimize::{minimize, Energy, EnergyKind};
 use crate::newton::{newton_solve, NewtonWorkspace};
 use crate::path::{slide_from_neutral, Direction, PathStatus, SlidePath};
@@ -125,39 +127,54 @@ pub fn force_ratio_at_height(
     ws: &mut NewtonWorkspace,
 ) -> Result<ForceRatioReport, StaticsError> {
     let neutral = neutral_equilibrium(setup, ground, body_height_m, neutral_start, settings, ws)?;
-    let forward = slide_from_neutral(
-        setup,
-        ground,
-        body_height_m,
-        Direction::Forward,
-        &neutral.angles_rad,
-        settings,
-        ws,
-    );
-    let backward = slide_from_neutral(
-        setup,
-        ground,
-        body_height_m,
-        Direction::Backward,
-        &neutral.angles_rad,
-        settings,
-        ws,
-    );
-    let (nf, nb) = (forward.normal_force_n(), backward.normal_force_n());
-    let force_ratio =
-        if forward.status == PathStatus::Slid && backward.status == PathStatus::Slid && nf > 0.0 {
-            Some(nb / nf)
-        } else {
-            None
-        };
-    Ok(ForceRatioReport {
+    let mut slide = |direction| {
+        slide_from_neutral(
+            setup,
+            ground,
+            body_height_m,
+            direction,
+            &neutral.angles_rad,
+            settings,
+            ws,
+        )
+    };
+    let forward = slide(Direction::Forward);
+    let backward = slide(Direction::Backward);
+    Ok(ForceRatioReport::from_paths(
         body_height_m,
         ground,
         neutral,
         forward,
         backward,
-        force_ratio,
-    })
+    ))
+}
+
+impl ForceRatioReport {
+    fn from_paths(
+        body_height_m: f64,
+        ground: Ground,
+        neutral: Equilibrium,
+        forward: SlidePath,
+        backward: SlidePath,
+    ) -> ForceRatioReport {
+        let (nf, nb) = (forward.normal_force_n(), backward.normal_force_n());
+        let force_ratio = if forward.status == PathStatus::Slid
+            && backward.status == PathStatus::Slid
+            && nf > 0.0
+        {
+            Some(nb / nf)
+        } else {
+            None
+        };
+        ForceRatioReport {
+            body_height_m,
+            ground,
+            neutral,
+            forward,
+            backward,
+            force_ratio,
+        }
+    }
 }
 
 /// Everything `foxtail equilibrium` reports at one height.
@@ -170,6 +187,13 @@ pub struct EquilibriumReport {
 }
 
 /// Force ratio plus a branch search in all three cases.
+///
+/// The work splits into independent parts: the neutral state and then the
+/// forward and backward paths from it, and the branch search of each case from
+/// the standard start shapes. They run as rayon tasks, each on its thread's own
+/// Newton workspace. The states the paths reached (known equilibria of their
+/// cases) are then added to their cases' searches. The result does not depend on
+/// how the tasks were scheduled.
 pub fn equilibrium_report(
     setup: &BristleSetup,
     ground: Ground,
@@ -177,43 +201,106 @@ pub fn equilibrium_report(
     settings: &StaticsSettings,
     ws: &mut NewtonWorkspace,
 ) -> Result<EquilibriumReport, StaticsError> {
-    let fr = force_ratio_at_height(setup, ground, body_height_m, None, settings, ws)?;
-    let mut branches = Vec::new();
+    thread_local! {
+        static WORKSPACE: std::cell::RefCell<NewtonWorkspace> = Default::default();
+    }
+    fn with_ws<R>(f: impl FnOnce(&mut NewtonWorkspace) -> R) -> R {
+        WORKSPACE.with(|w| f(&mut w.borrow_mut()))
+    }
+    check_height(setup, body_height_m)?;
     // Branch-search starts converge within a few iterations or not at all; a tight
     // cap keeps failing starts cheap.
     let mut search = settings.newton;
     search.max_iterations = search.max_iterations.min(25);
     search.give_up_after = Some(10);
-    search.max_backtracks = 16;
-    for case in LoadCase::ALL {
-        // the state this case's own path reached is a known equilibrium of the case
-        let own = match case {
-            LoadCase::Neutral => Some(&fr.neutral),
-            LoadCase::Forward => fr
-                .forward
-                .equilibrium
-                .as_ref()
-                .filter(|_| fr.forward.status == PathStatus::Slid),
-            LoadCase::Backward => fr
-                .backward
-                .equilibrium
-                .as_ref()
-                .filter(|_| fr.backward.status == PathStatus::Slid),
+    search.max_backtracks = 10;
+    let search_case = |case: LoadCase| {
+        with_ws(|ws| {
+            branch_search(
+                setup,
+                ground,
+                body_height_m,
+                case,
+                &[],
+                &search,
+                settings.distinct_tolerance_rad,
+                ws,
+            )
+        })
+    };
+    let neutral_and_paths = || {
+        let neutral =
+            with_ws(|ws| neutral_equilibrium(setup, ground, body_height_m, None, settings, ws))?;
+        let path = |direction: Direction| {
+            with_ws(|ws| {
+                slide_from_neutral(
+                    setup,
+                    ground,
+                    body_height_m,
+                    direction,
+                    &neutral.angles_rad,
+                    settings,
+                    ws,
+                )
+            })
         };
-        let extra: Vec<&[f64]> = own.iter().map(|e| e.angles_rad.as_slice()).collect();
-        branches.extend(branch_search(
+        let (forward, backward) =
+            rayon::join(|| path(Direction::Forward), || path(Direction::Backward));
+        Ok::<_, StaticsError>((neutral, forward, backward))
+    };
+    let (paths, (mut found_forward, (mut found_backward, mut found_neutral))) =
+        rayon::join(neutral_and_paths, || {
+            rayon::join(
+                || search_case(LoadCase::Forward),
+                || {
+                    rayon::join(
+                        || search_case(LoadCase::Backward),
+                        || search_case(LoadCase::Neutral),
+                    )
+                },
+            )
+        });
+    let (neutral, forward, backward) = paths?;
+    let mut add_own = |case: LoadCase, own: Option<&Equilibrium>, found: &mut Vec<Equilibrium>| {
+        extend_branch_search(
             setup,
             ground,
             body_height_m,
             case,
-            &extra,
+            own.map(|e| e.angles_rad.as_slice()),
             &search,
             settings.distinct_tolerance_rad,
             ws,
-        ));
-    }
+            found,
+        )
+    };
+    let slid = |p: &SlidePath| {
+        p.equilibrium
+            .clone()
+            .filter(|_| p.status == PathStatus::Slid)
+    };
+    add_own(LoadCase::Neutral, Some(&neutral), &mut found_neutral);
+    add_own(
+        LoadCase::Forward,
+        slid(&forward).as_ref(),
+        &mut found_forward,
+    );
+    add_own(
+        LoadCase::Backward,
+        slid(&backward).as_ref(),
+        &mut found_backward,
+    );
+    let mut branches = found_neutral;
+    branches.extend(found_forward);
+    branches.extend(found_backward);
     Ok(EquilibriumReport {
-        force_ratio: fr,
+        force_ratio: ForceRatioReport::from_paths(
+            body_height_m,
+            ground,
+            neutral,
+            forward,
+            backward,
+        ),
         branches,
     })
 }

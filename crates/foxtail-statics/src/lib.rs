@@ -45,7 +45,7 @@ pub struct StaticsSettings {
     pub newton: NewtonSettings,
     /// First continuation step of the stick phase, in L. Default 0.002.
     pub path_initial_step_lengths: f64,
-    /// Largest continuation step, in L. Default 0.03.
+    /// Largest continuation step, in L. Default 0.06.
     pub path_max_step_lengths: f64,
     /// Smallest step before a fold is declared, in L. Default 1e-4.
     pub path_min_step_lengths: f64,
@@ -68,7 +68,7 @@ impl Default for StaticsSettings {
         StaticsSettings {
             newton: NewtonSettings::default(),
             path_initial_step_lengths: 0.002,
-            path_max_step_lengths: 0.03,
+            path_max_step_lengths: 0.06,
             path_min_step_lengths: 1e-4,
             path_snap_overshoot_lengths: 1e-4,
             path_max_travel_lengths: 4.0,

@@ -14,6 +14,7 @@
 //! backtracking line search; at a saddle with vanishing gradient it steps along the
 //! direction of most negative curvature.
 
+use foxtail_model::trig::sin_cos;
 use foxtail_model::BristleSetup;
 
 use crate::linalg::{cholesky_solve, symmetric_eigen};
@@ -72,7 +73,7 @@ impl Energy<'_> {
             } => {
                 e -= p * (ratio * dx + dy);
                 for (i, t) in theta.iter().enumerate() {
-                    let (si, ci) = t.sin_cos();
+                    let (si, ci) = sin_cos(*t);
                     grad[i] += p * l * (ratio * ci - si);
                     hess[i * n + i] += p * l * (-ratio * si - ci);
                 }
@@ -94,7 +95,7 @@ impl Energy<'_> {
                 if active {
                     e += 0.5 * kd * d * d;
                 }
-                let trig: Vec<(f64, f64)> = theta.iter().map(|t| t.sin_cos()).collect();
+                let trig: Vec<(f64, f64)> = theta.iter().map(|t| sin_cos(*t)).collect();
                 for i in 0..n {
                     let (si, ci) = trig[i];
                     // x_E: d(dx)/dtheta_i = -l cos, d = y_G - y_B - dy: dd/dtheta_i = -l sin

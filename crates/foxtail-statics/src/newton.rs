@@ -5,8 +5,8 @@
 //! A free function over reusable buffers ([`NewtonWorkspace`]) so it can be tested
 //! alone and called in hot loops without allocating.
 
-use crate::linalg::SmallLu;
-use crate::system::{EquilibriumSystem, TipState};
+use crate::linalg::StructuredLu;
+use crate::system::{EquilibriumSystem, StructuredJacobian, TipState};
 
 /// Settings of the Newton solve.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -19,7 +19,8 @@ pub struct NewtonSettings {
     /// Largest change of any link angle in one step, rad. Default 0.5.
     pub max_step_rad: f64,
     /// Give up after this many iterations unless the residual has fallen a
-    /// hundredfold (for branch searches from rough start shapes). Default None.
+    /// hundredfold, and after half as many unless it has fallen at all (for branch
+    /// searches from rough start shapes). Default None.
     pub give_up_after: Option<usize>,
     /// Step halvings tried by the line search before the iteration stops. Default 30.
     pub max_backtracks: usize,
@@ -46,6 +47,8 @@ pub struct NewtonReport {
     pub residual: f64,
     /// Whether the tolerance was met.
     pub converged: bool,
+    /// Whether the caller's stop test ended the iteration ([`newton_solve_until`]).
+    pub stopped: bool,
     /// Sign of det(J) at the solution (+1 or -1; 0 if singular).
     pub det_sign: f64,
     /// Forces and tip geometry at the final point.
@@ -56,19 +59,24 @@ pub struct NewtonReport {
 #[derive(Debug, Clone, Default)]
 pub struct NewtonWorkspace {
     r: Vec<f64>,
-    jac: Vec<f64>,
+    jac: StructuredJacobian,
     dz: Vec<f64>,
     trial: Vec<f64>,
     r_trial: Vec<f64>,
     trig: Vec<f64>,
-    solve: Vec<f64>,
-    lu: SmallLu,
+    trig_trial: Vec<f64>,
+    lu: StructuredLu,
 }
 
 impl NewtonWorkspace {
-    /// The Jacobian at the last accepted point (row-major), valid after a solve.
-    pub fn jacobian(&self) -> &[f64] {
+    /// The Jacobian at the last accepted point, valid after a solve.
+    pub fn jacobian(&self) -> &StructuredJacobian {
         &self.jac
+    }
+
+    /// Linear solves so far that fell back from the structured to the dense LU.
+    pub fn dense_fallback_solves(&self) -> usize {
+        self.lu.dense_solves
     }
 }
 
@@ -90,20 +98,39 @@ pub fn newton_solve(
     ws: &mut NewtonWorkspace,
     settings: &NewtonSettings,
 ) -> NewtonReport {
+    newton_solve_until(sys, z, ws, settings, |_, _| false)
+}
+
+/// [`newton_solve`], stopping early (unconverged, `stopped` set) at the first
+/// iterate where `stop(z, scaled max residual)` holds: for searches that can tell
+/// where an iterate is going before it gets there.
+pub fn newton_solve_until(
+    sys: &EquilibriumSystem,
+    z: &mut [f64],
+    ws: &mut NewtonWorkspace,
+    settings: &NewtonSettings,
+    mut stop: impl FnMut(&[f64], f64) -> bool,
+) -> NewtonReport {
     let dim = sys.dim();
     let n = sys.n_links();
     ws.r.resize(dim, 0.0);
-    ws.jac.resize(dim * dim, 0.0);
     ws.dz.resize(dim, 0.0);
     ws.trial.resize(dim, 0.0);
     ws.r_trial.resize(dim, 0.0);
-    let mut tip = sys.evaluate(z, &mut ws.r, Some(&mut ws.jac), &mut ws.trig);
+    let mut tip = sys.residual(z, &mut ws.r, &mut ws.trig);
+    sys.structured_jacobian(&tip, &ws.trig, &mut ws.jac);
     let (mut phi, mut res) = merit(sys, &ws.r);
     let initial_res = res;
     let mut iterations = 0;
     let mut det_sign;
+    let mut stopped = false;
     loop {
-        let factored = ws.lu.factor(&ws.jac, dim).is_ok();
+        if res > settings.tolerance && stop(z, res) {
+            stopped = true;
+            det_sign = 0.0;
+            break;
+        }
+        let factored = ws.lu.factor(&ws.jac).is_ok();
         det_sign = if factored { ws.lu.det_sign() } else { 0.0 };
         if res <= settings.tolerance || iterations >= settings.max_iterations || !factored {
             break;
@@ -112,11 +139,15 @@ pub fn newton_solve(
         if settings.give_up_after == Some(iterations) && res > 1e-2 * initial_res {
             break;
         }
+        // ... and one whose residual is no smaller after half as many is lost.
+        if settings.give_up_after.map(|g| g / 2) == Some(iterations) && res > initial_res {
+            break;
+        }
         iterations += 1;
         for i in 0..dim {
             ws.dz[i] = -ws.r[i];
         }
-        ws.lu.solve_in_place(&mut ws.dz, &mut ws.solve);
+        ws.lu.solve_in_place(&ws.jac, &mut ws.dz);
         let big = ws.dz[..n].iter().fold(0.0f64, |m, v| m.max(v.abs()));
         if !big.is_finite() {
             break;
@@ -126,32 +157,36 @@ pub fn newton_solve(
         } else {
             1.0
         };
-        let mut accepted = false;
+        let mut accepted = None;
         for _ in 0..settings.max_backtracks {
             for i in 0..dim {
                 ws.trial[i] = z[i] + alpha * ws.dz[i];
             }
-            sys.evaluate(&ws.trial, &mut ws.r_trial, None, &mut ws.trig);
-            let (phi_t, _) = merit(sys, &ws.r_trial);
+            let t = sys.residual(&ws.trial, &mut ws.r_trial, &mut ws.trig_trial);
+            let (phi_t, res_t) = merit(sys, &ws.r_trial);
             if phi_t.is_finite() && phi_t <= (1.0 - 1e-4 * alpha) * phi {
-                accepted = true;
+                accepted = Some((t, phi_t, res_t));
                 break;
             }
             alpha *= 0.5;
         }
-        if !accepted {
+        let Some((t, phi_t, res_t)) = accepted else {
             break;
-        }
+        };
+        // The accepted trial's residual and trigonometry are those of the new point.
         z[..dim].copy_from_slice(&ws.trial[..dim]);
-        tip = sys.evaluate(z, &mut ws.r, Some(&mut ws.jac), &mut ws.trig);
-        let m = merit(sys, &ws.r);
-        phi = m.0;
-        res = m.1;
+        std::mem::swap(&mut ws.r, &mut ws.r_trial);
+        std::mem::swap(&mut ws.trig, &mut ws.trig_trial);
+        tip = t;
+        phi = phi_t;
+        res = res_t;
+        sys.structured_jacobian(&tip, &ws.trig, &mut ws.jac);
     }
     NewtonReport {
         iterations,
         residual: res,
         converged: res <= settings.tolerance,
+        stopped,
         det_sign,
         tip,
     }

@@ -19,6 +19,7 @@
 //! friction following N it is unsymmetric: it is the tangent stiffness used for the
 //! stability of sliding equilibria.
 
+use foxtail_model::trig::sin_cos;
 use foxtail_model::BristleSetup;
 
 /// How the normal force at the tip is determined.
@@ -128,7 +129,8 @@ impl<'a> EquilibriumSystem<'a> {
     }
 
     /// Evaluate the residual `r` (length dim) and, if given, the row-major Jacobian
-    /// `jac` (dim x dim). `work` must hold 2n values (cos and sin).
+    /// `jac` (dim x dim), the dense form of [`Self::structured_jacobian`]. `work`
+    /// receives the 2n values (cos and sin) the Jacobian is built from.
     pub fn evaluate(
         &self,
         z: &[f64],
@@ -136,6 +138,18 @@ impl<'a> EquilibriumSystem<'a> {
         jac: Option<&mut [f64]>,
         work: &mut Vec<f64>,
     ) -> TipState {
+        let tip = self.residual(z, r, work);
+        if let Some(jac) = jac {
+            let mut sj = StructuredJacobian::default();
+            self.structured_jacobian(&tip, work, &mut sj);
+            sj.to_dense(jac);
+        }
+        tip
+    }
+
+    /// The residual `r` (length dim) at `z`. `work` receives cos theta_i (first n)
+    /// and sin theta_i (next n), for [`Self::structured_jacobian`] at the same point.
+    pub fn residual(&self, z: &[f64], r: &mut [f64], work: &mut Vec<f64>) -> TipState {
         let s = self.setup;
         let chain = &s.linkage;
         let n = chain.n_links;
@@ -144,7 +158,7 @@ impl<'a> EquilibriumSystem<'a> {
         work.clear();
         work.resize(2 * n, 0.0);
         for (i, t) in theta.iter().enumerate() {
-            let (s, c) = t.sin_cos();
+            let (s, c) = sin_cos(*t);
             work[i] = c;
             work[n + i] = s;
         }
@@ -154,33 +168,25 @@ impl<'a> EquilibriumSystem<'a> {
         let tip_dx = -l * sum_s;
         let tip_dy = -l * sum_c;
 
-        // Normal force and its sensitivity dN/dtheta_j = dn_coef * sin theta_j.
-        let (normal, dn_coef, penetration) = match self.normal {
+        let (normal, penetration) = match self.normal {
             NormalMode::Penalty { body_height_m } => {
                 let d = s.ground_height_m - (body_height_m + tip_dy);
-                let k = s.contact.stiffness_n_per_m;
-                if d > 0.0 {
-                    (k * d, -k * l, d)
-                } else {
-                    (0.0, 0.0, d)
-                }
+                (s.contact.stiffness_n_per_m * d.max(0.0), d)
             }
             NormalMode::Rigid { body_height_m } => {
                 let d = s.ground_height_m - (body_height_m + tip_dy);
-                (z[self.n_index().unwrap()], 0.0, d)
+                (z[self.n_index().unwrap()], d)
             }
             NormalMode::Dead { normal_force_n } => (
                 normal_force_n,
-                0.0,
                 s.contact.penetration_for_force_m(normal_force_n),
             ),
         };
-        let (fx, ratio) = match self.tangential {
-            TangentialMode::Ratio(sigma) => (sigma * normal, sigma),
-            TangentialMode::Pinned { .. } => (z[self.fx_index().unwrap()], 0.0),
+        let fx = match self.tangential {
+            TangentialMode::Ratio(sigma) => sigma * normal,
+            TangentialMode::Pinned { .. } => z[self.fx_index().unwrap()],
         };
 
-        let dim = self.dim();
         r[..n].fill(0.0);
         chain.add_potential_gradient_trig(
             theta,
@@ -200,41 +206,6 @@ impl<'a> EquilibriumSystem<'a> {
         if let Some(k) = self.n_index() {
             r[k] = penetration;
         }
-
-        if let Some(jac) = jac {
-            jac[..dim * dim].fill(0.0);
-            // Potential Hessian into the top-left n x n block (stride dim).
-            chain.add_potential_hessian_strided_trig(
-                n,
-                cs.iter().copied(),
-                s.gravity_m_s2,
-                jac,
-                dim,
-            );
-            for i in 0..n {
-                // d/dtheta_i of l (F_x cos - N sin) at frozen forces
-                jac[i * dim + i] += l * (-fx * sn[i] - normal * cs[i]);
-                // forces following the shape through N(theta)
-                if dn_coef != 0.0 {
-                    let a = l * (ratio * cs[i] - sn[i]);
-                    for j in 0..n {
-                        jac[i * dim + j] += a * dn_coef * sn[j];
-                    }
-                }
-            }
-            if let Some(k) = self.fx_index() {
-                for i in 0..n {
-                    jac[i * dim + k] = l * cs[i];
-                    jac[k * dim + i] = -l * cs[i];
-                }
-            }
-            if let Some(k) = self.n_index() {
-                for i in 0..n {
-                    jac[i * dim + k] = l * (ratio * cs[i] - sn[i]);
-                    jac[k * dim + i] = -l * sn[i];
-                }
-            }
-        }
         TipState {
             normal_force_n: normal,
             friction_force_n: fx,
@@ -242,6 +213,82 @@ impl<'a> EquilibriumSystem<'a> {
             tip_dy_m: tip_dy,
             penetration_m: penetration,
         }
+    }
+
+    /// The exact Jacobian at the point [`Self::residual`] just evaluated (`tip` and
+    /// `work` from that call), in its structure (see [`StructuredJacobian`]):
+    /// - the moment block is the spring Hessian (tridiagonal: each linkage spring
+    ///   joins neighbouring links) plus diagonal terms (gravity, and the tip forces
+    ///   at frozen magnitude);
+    /// - on the penalty ground N(theta) follows the shape: rank one,
+    ///   dR_i/dtheta_j += l (sigma cos theta_i - sin theta_i) dN/dtheta_j with
+    ///   dN/dtheta_j = -K_G l sin theta_j;
+    /// - each extra unknown (F_x pinned, N rigid) borders the block with one column
+    ///   (its moment arm) and one row (its constraint).
+    pub fn structured_jacobian(&self, tip: &TipState, work: &[f64], sj: &mut StructuredJacobian) {
+        let s = self.setup;
+        let chain = &s.linkage;
+        let n = chain.n_links;
+        let l = chain.link_length_m;
+        let (cs, sn) = work[..2 * n].split_at(n);
+        let dim = self.dim();
+        let (normal, fx) = (tip.normal_force_n, tip.friction_force_n);
+        let ratio = match self.tangential {
+            TangentialMode::Ratio(sigma) => sigma,
+            TangentialMode::Pinned { .. } => 0.0,
+        };
+        let dn_coef = match self.normal {
+            NormalMode::Penalty { .. } if tip.penetration_m > 0.0 => {
+                -s.contact.stiffness_n_per_m * l
+            }
+            _ => 0.0,
+        };
+        let rank = usize::from(dn_coef != 0.0) + 2 * (dim - n);
+        sj.reset(n, dim, rank);
+        chain.add_potential_hessian_tridiagonal_trig(
+            cs.iter().copied(),
+            s.gravity_m_s2,
+            &mut sj.diag,
+            &mut sj.off,
+        );
+        for i in 0..n {
+            // d/dtheta_i of l (F_x cos - N sin) at frozen forces
+            sj.diag[i] += l * (-fx * sn[i] - normal * cs[i]);
+        }
+        let mut c = 0;
+        if dn_coef != 0.0 {
+            let u = sj.u_col_mut(c);
+            for i in 0..n {
+                u[i] = l * (ratio * cs[i] - sn[i]);
+            }
+            let v = sj.v_col_mut(c);
+            for j in 0..n {
+                v[j] = dn_coef * sn[j];
+            }
+            c += 1;
+        }
+        for (k, fx_row) in [(self.fx_index(), true), (self.n_index(), false)] {
+            let Some(k) = k else { continue };
+            // column k: the unknown's moment arm in every moment row
+            let u = sj.u_col_mut(c);
+            for i in 0..n {
+                u[i] = if fx_row {
+                    l * cs[i]
+                } else {
+                    l * (ratio * cs[i] - sn[i])
+                };
+            }
+            sj.v_col_mut(c)[k] = 1.0;
+            // row k: the constraint's dependence on the angles
+            sj.u_col_mut(c + 1)[k] = 1.0;
+            let v = sj.v_col_mut(c + 1);
+            for j in 0..n {
+                v[j] = if fx_row { -l * cs[j] } else { -l * sn[j] };
+            }
+            v[k] = -1.0;
+            c += 2;
+        }
+        debug_assert_eq!(c, rank);
     }
 
     /// Body height implied by a state: the given one, or for a dead load
@@ -271,6 +318,125 @@ impl<'a> EquilibriumSystem<'a> {
             e += 0.5 * s.contact.stiffness_n_per_m * tip.penetration_m.max(0.0).powi(2);
         }
         e
+    }
+}
+
+/// A Jacobian of the form J = B + U V^T (dim x dim), with B = blockdiag(A, I_k): A
+/// the symmetric tridiagonal n x n moment block, I_k an identity over the k extra
+/// unknowns (cancelled by U V^T, whose extra block is -I_k), and U, V of `rank`
+/// columns. Stored this way Newton solves it in O(n) (see
+/// [`crate::linalg::StructuredLu`]) instead of O(n^3).
+#[derive(Debug, Clone, Default)]
+pub struct StructuredJacobian {
+    /// Link count n.
+    pub n: usize,
+    /// Unknowns, n + k.
+    pub dim: usize,
+    /// Low-rank columns.
+    pub rank: usize,
+    /// A_ii.
+    pub diag: Vec<f64>,
+    /// A_{i,i+1} = A_{i+1,i} (n - 1 values).
+    pub off: Vec<f64>,
+    /// U, column-major (dim x rank).
+    pub u: Vec<f64>,
+    /// V, column-major (dim x rank).
+    pub v: Vec<f64>,
+}
+
+impl StructuredJacobian {
+    fn reset(&mut self, n: usize, dim: usize, rank: usize) {
+        self.n = n;
+        self.dim = dim;
+        self.rank = rank;
+        self.diag.clear();
+        self.diag.resize(n, 0.0);
+        self.off.clear();
+        self.off.resize(n.saturating_sub(1), 0.0);
+        self.u.clear();
+        self.u.resize(dim * rank, 0.0);
+        self.v.clear();
+        self.v.resize(dim * rank, 0.0);
+    }
+
+    fn u_col_mut(&mut self, c: usize) -> &mut [f64] {
+        &mut self.u[c * self.dim..(c + 1) * self.dim]
+    }
+
+    fn v_col_mut(&mut self, c: usize) -> &mut [f64] {
+        &mut self.v[c * self.dim..(c + 1) * self.dim]
+    }
+
+    /// Column c of U.
+    pub fn u_col(&self, c: usize) -> &[f64] {
+        &self.u[c * self.dim..(c + 1) * self.dim]
+    }
+
+    /// Column c of V.
+    pub fn v_col(&self, c: usize) -> &[f64] {
+        &self.v[c * self.dim..(c + 1) * self.dim]
+    }
+
+    /// The dense matrix, row-major, into `out` (dim x dim).
+    pub fn to_dense(&self, out: &mut [f64]) {
+        let (n, dim) = (self.n, self.dim);
+        out[..dim * dim].fill(0.0);
+        for i in 0..n {
+            out[i * dim + i] = self.diag[i];
+            if i + 1 < n {
+                out[i * dim + i + 1] = self.off[i];
+                out[(i + 1) * dim + i] = self.off[i];
+            }
+        }
+        for i in n..dim {
+            out[i * dim + i] = 1.0;
+        }
+        for c in 0..self.rank {
+            let (u, v) = (self.u_col(c), self.v_col(c));
+            for i in 0..dim {
+                if u[i] != 0.0 {
+                    for j in 0..dim {
+                        out[i * dim + j] += u[i] * v[j];
+                    }
+                }
+            }
+        }
+    }
+
+    /// y = J x and, into `abs`, |A| |x| + sum_c |U_c| (|V_c| . |x|) (the scale of
+    /// each product's terms, for a componentwise backward-error check).
+    pub fn mul_with_scale(&self, x: &[f64], y: &mut [f64], abs: &mut [f64]) {
+        let (n, dim) = (self.n, self.dim);
+        for i in 0..n {
+            let mut s = self.diag[i] * x[i];
+            let mut a = (self.diag[i] * x[i]).abs();
+            if i > 0 {
+                s += self.off[i - 1] * x[i - 1];
+                a += (self.off[i - 1] * x[i - 1]).abs();
+            }
+            if i + 1 < n {
+                s += self.off[i] * x[i + 1];
+                a += (self.off[i] * x[i + 1]).abs();
+            }
+            y[i] = s;
+            abs[i] = a;
+        }
+        for i in n..dim {
+            y[i] = x[i];
+            abs[i] = x[i].abs();
+        }
+        for c in 0..self.rank {
+            let (u, v) = (self.u_col(c), self.v_col(c));
+            let (mut vx, mut vax) = (0.0, 0.0);
+            for j in 0..dim {
+                vx += v[j] * x[j];
+                vax += (v[j] * x[j]).abs();
+            }
+            for i in 0..dim {
+                y[i] += u[i] * vx;
+                abs[i] += u[i].abs() * vax;
+            }
+        }
     }
 }
 
