@@ -18,6 +18,7 @@
 //! and solves the Schur complement on the free body coordinates; no dense inverse of
 //! the whole M is formed.
 
+use foxtail_model::trig::sin_cos;
 use foxtail_model::{ContactLaw, LinkageSpring};
 
 use crate::profile::{Profile, ProfileValue};
@@ -216,7 +217,7 @@ pub struct Workspace {
 
 #[inline]
 fn rot(psi: f64, b: [f64; 2]) -> [f64; 2] {
-    let (s, c) = psi.sin_cos();
+    let (s, c) = sin_cos(psi);
     [c * b[0] - s * b[1], s * b[0] + c * b[1]]
 }
 
@@ -718,7 +719,7 @@ impl Model {
             let trig = &mut ws.trig[k];
             if positions {
                 trig.clear();
-                trig.extend(th.iter().map(|t| t.sin_cos()));
+                trig.extend(th.iter().map(|t| sin_cos(*t)));
             }
             let trig = &ws.trig[k];
             // u_j = (-sin, -side cos), u_j' = (-cos, side sin)
@@ -1059,7 +1060,7 @@ impl Model {
             let mut pos = [p.r[0] + rb[0], p.r[1] + rb[1]];
             let mut vel = [p.vel[0] - p.psi_dot * rb[1], p.vel[1] + p.psi_dot * rb[0]];
             for i in 0..n {
-                let (s, c) = q[br.offset + i].sin_cos();
+                let (s, c) = sin_cos(q[br.offset + i]);
                 let u = [-s, -side * c];
                 let up = [-c, side * s];
                 let w = qd[br.offset + i];

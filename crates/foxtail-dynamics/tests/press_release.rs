@@ -1,9 +1,10 @@
 //! Bristle diversity (paper section 3.2.2, the central claim): pressing and
 //! releasing a body on one bristle, or on identical bristles, gives (nearly) no net
 //! travel, while bristles of 13, 15 and 17 mm walk it forward. Halving the
-//! tolerances changes the travel by less than 1 % (the bundled scenarios fade the
-//! contact damping in over 0.1 um, `contact.damping_onset_mm`, without which eq. 1's
-//! force jump at touch-down drives the steps below 1e-14 s at these tolerances).
+//! tolerances changes the three-cycle travel by less than 1 % (the bundled scenarios
+//! fade the contact damping in over 0.1 um, `contact.damping_onset_mm`, without
+//! which eq. 1's force jump at touch-down drives the steps below 1e-14 s at these
+//! tolerances), and round-off in the start state does not change it.
 
 mod common;
 
@@ -23,7 +24,7 @@ fn travel(sc: &Scenario) -> f64 {
 
 fn one_cycle(name: &str) -> Scenario {
     let mut sc = load(name);
-    sc.simulation.duration_s = 1.4; // 0.2 s settling + one 1.2 s cycle
+    sc.simulation.duration_s = 3.2; // 0.2 s settling + one 3 s cycle
     sc
 }
 
@@ -55,8 +56,9 @@ fn graded_bristles_walk_forward_identical_ones_do_not() {
 
 #[test]
 fn halving_the_tolerances_changes_the_travel_by_under_one_percent() {
-    // from the bundled tolerances to half of them
-    let bundled = one_cycle("press-release.json");
+    // the bundled scenario as `foxtail simulate` reports it (three cycles), from
+    // the bundled tolerances to half of them
+    let bundled = load("press-release.json");
     let mut tight = bundled.clone();
     let s = &mut tight.simulation;
     s.rtol *= 0.5;
@@ -67,4 +69,19 @@ fn halving_the_tolerances_changes_the_travel_by_under_one_percent() {
     let a = travel(&bundled);
     let b = travel(&tight);
     assert!(((a - b) / b).abs() < 0.01, "bundled {a} m vs halved {b} m");
+}
+
+#[test]
+fn the_travel_is_not_sensitive_to_round_off_in_the_start_state() {
+    // A cycle whose outcome hangs on round-off cannot converge in the tolerances.
+    // With the release ramp over 0.4 s it did: the unloading bristles launched the
+    // body off the wall, and a 1e-12 m change of the start height moved the travel
+    // by 18 %. The bundled release over 1 s (the paper's, figure 17) keeps the body
+    // on the wall.
+    let base = one_cycle("press-release.json");
+    let mut nudged = base.clone();
+    nudged.root.initial_y_mm += 1e-9;
+    assert_ne!(nudged.root.initial_y_mm, base.root.initial_y_mm);
+    let (a, b) = (travel(&base), travel(&nudged));
+    assert!(((a - b) / a).abs() < 1e-3, "travel {a} m vs {b} m after a 1e-12 m nudge");
 }
