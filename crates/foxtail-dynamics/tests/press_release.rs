@@ -83,5 +83,8 @@ fn the_travel_is_not_sensitive_to_round_off_in_the_start_state() {
     nudged.root.initial_y_mm += 1e-9;
     assert_ne!(nudged.root.initial_y_mm, base.root.initial_y_mm);
     let (a, b) = (travel(&base), travel(&nudged));
-    assert!(((a - b) / a).abs() < 1e-3, "travel {a} m vs {b} m after a 1e-12 m nudge");
+    assert!(
+        ((a - b) / a).abs() < 1e-3,
+        "travel {a} m vs {b} m after a 1e-12 m nudge"
+    );
 }

@@ -775,10 +775,10 @@ mod tests {
             seed ^= seed << 17;
             (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
         };
-        let mut cases: Vec<(usize, Vec<f64>)> = Vec::new();
+        let mut cases: Vec<(usize, Vec<f64>, bool)> = Vec::new();
         for n in 1..=16 {
             for _ in 0..20 {
-                cases.push((n, (0..n * n).map(|_| rnd()).collect()));
+                cases.push((n, (0..n * n).map(|_| rnd()).collect(), false));
             }
             // a rotation block (pure complex pair) and a defective Jordan block
             let mut jordan = vec![0.0; n * n];
@@ -788,17 +788,17 @@ mod tests {
                     jordan[i * n + i + 1] = 1.0;
                 }
             }
-            cases.push((n, jordan));
-            cases.push((n, vec![0.0; n * n]));
+            cases.push((n, jordan, true));
+            cases.push((n, vec![0.0; n * n], false));
         }
-        cases.push((2, vec![0.0, -1.0, 1.0, 0.0]));
-        for (n, a) in cases {
+        cases.push((2, vec![0.0, -1.0, 1.0, 0.0], false));
+        for (n, a, defective) in cases {
             let ours = sorted(hessenberg_qr_eigenvalues(&a, n).expect("converges"));
             let theirs = sorted(faer_eigenvalues(&a, n).unwrap());
             let scale = a.iter().fold(1.0f64, |m, v| m.max(v.abs())) * n as f64;
             // a defective eigenvalue of multiplicity n is only determined to
             // eps^(1/n); elsewhere agreement is to round-off
-            let tol = if a.iter().any(|v| *v == 2.0) {
+            let tol = if defective {
                 4.0 * f64::EPSILON.powf(1.0 / n as f64) * scale
             } else {
                 1e-10 * scale
@@ -890,7 +890,10 @@ mod tests {
             dense.solve_in_place(&mut y, &mut Vec::new());
             let scale = y.iter().fold(1.0f64, |m, v| m.max(v.abs()));
             for i in 0..dim {
-                assert!((x[i] - y[i]).abs() <= 1e-8 * scale, "case {case}: {x:?} vs {y:?}");
+                assert!(
+                    (x[i] - y[i]).abs() <= 1e-8 * scale,
+                    "case {case}: {x:?} vs {y:?}"
+                );
             }
         }
         // the singular-A cases went through the dense fallback, the rest did not
