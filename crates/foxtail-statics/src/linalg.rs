@@ -759,6 +759,16 @@ mod tests {
         }
     }
 
+    /// Deterministic uniform numbers in [-1, 1) (xorshift64).
+    fn uniform(mut seed: u64) -> impl FnMut() -> f64 {
+        move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        }
+    }
+
     fn sorted(mut v: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
         v.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
         v
@@ -768,13 +778,7 @@ mod tests {
     fn hessenberg_qr_matches_faer_on_general_matrices() {
         // deterministic pseudo-random matrices, with complex pairs, repeated and
         // zero eigenvalues, of every size the bristle models use
-        let mut seed = 0x2545f4914f6cdd1du64;
-        let mut rnd = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut rnd = uniform(0x2545f4914f6cdd1d);
         let mut cases: Vec<(usize, Vec<f64>, bool)> = Vec::new();
         for n in 1..=16 {
             for _ in 0..20 {
@@ -821,13 +825,7 @@ mod tests {
 
     #[test]
     fn structured_solve_matches_dense_lu_with_or_without_fallback() {
-        let mut seed = 0x9e3779b97f4a7c15u64;
-        let mut rnd = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut rnd = uniform(0x9e3779b97f4a7c15);
         let mut lu = StructuredLu::default();
         let mut dense = SmallLu::default();
         let mut fallbacks = 0;
