@@ -19,7 +19,7 @@
 //! friction following N it is unsymmetric: it is the tangent stiffness used for the
 //! stability of sliding equilibria.
 
-use foxtail_model::trig::sin_cos;
+use foxtail_model::trig::sin_cos_into;
 use foxtail_model::BristleSetup;
 
 /// How the normal force at the tip is determined.
@@ -157,11 +157,8 @@ impl<'a> EquilibriumSystem<'a> {
         let theta = &z[..n];
         work.clear();
         work.resize(2 * n, 0.0);
-        for (i, t) in theta.iter().enumerate() {
-            let (s, c) = sin_cos(*t);
-            work[i] = c;
-            work[n + i] = s;
-        }
+        let (cos_part, sin_part) = work.split_at_mut(n);
+        sin_cos_into(theta, sin_part, cos_part);
         let (cs, sn) = work.split_at(n);
         let sum_c: f64 = cs.iter().sum();
         let sum_s: f64 = sn.iter().sum();
