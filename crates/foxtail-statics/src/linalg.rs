@@ -133,11 +133,7 @@ pub struct StructuredLu {
     n: usize,
     dim: usize,
     rank: usize,
-    dl: Vec<f64>,
-    d: Vec<f64>,
-    du: Vec<f64>,
-    du2: Vec<f64>,
-    swapped: Vec<bool>,
+    tri: TridiagonalLu,
     z: Vec<f64>,
     zt: Vec<f64>,
     cols: Vec<usize>,
@@ -190,50 +186,9 @@ impl StructuredLu {
             .chain(&j.off)
             .fold(0.0f64, |m, v| m.max(v.abs()))
             .max(f64::MIN_POSITIVE);
-        self.d.clear();
-        self.d.extend_from_slice(&j.diag);
-        self.dl.clear();
-        self.dl.extend_from_slice(&j.off);
-        self.du.clear();
-        self.du.extend_from_slice(&j.off);
-        self.du2.clear();
-        self.du2.resize(n.saturating_sub(2), 0.0);
-        self.swapped.clear();
-        self.swapped.resize(n.saturating_sub(1), false);
-        let mut sign = 1.0;
-        // dgttrf: eliminate the subdiagonal, swapping rows i and i+1 when the
-        // subdiagonal entry is the larger pivot (fill goes to du2).
-        for i in 0..n.saturating_sub(1) {
-            if self.d[i].abs() >= self.dl[i].abs() {
-                if self.d[i] != 0.0 {
-                    let f = self.dl[i] / self.d[i];
-                    self.dl[i] = f;
-                    self.d[i + 1] -= f * self.du[i];
-                }
-            } else {
-                let f = self.d[i] / self.dl[i];
-                self.d[i] = self.dl[i];
-                self.dl[i] = f;
-                let t = self.du[i];
-                self.du[i] = self.d[i + 1];
-                self.d[i + 1] = t - f * self.d[i + 1];
-                if i + 2 < n {
-                    self.du2[i] = self.du[i + 1];
-                    self.du[i + 1] *= -f;
-                }
-                self.swapped[i] = true;
-                sign = -sign;
-            }
-        }
-        for p in self.d.iter_mut() {
-            if p.abs() <= 1e-14 * scale {
-                return false;
-            }
-            if *p < 0.0 {
-                sign = -sign;
-            }
-            *p = 1.0 / *p; // stored as reciprocals: the solves multiply
-        }
+        let Some(mut sign) = self.tri.factor(&j.diag, &j.off, 1e-14 * scale) else {
+            return false;
+        };
         // Z = B^-1 U and the capacitance I + V^T Z.
         let (dim, rank) = (j.dim, j.rank);
         // The columns with a nonzero top (moment-row) part are solved together,
@@ -252,15 +207,7 @@ impl StructuredLu {
                 self.zt[i * m + k] = self.z[c * dim + i];
             }
         }
-        tridiagonal_solve_rows(
-            &self.dl,
-            &self.d,
-            &self.du,
-            &self.du2,
-            &self.swapped,
-            &mut self.zt,
-            m,
-        );
+        self.tri.solve_rows(&mut self.zt, m);
         for (k, &c) in self.cols.iter().enumerate() {
             for i in 0..n {
                 self.z[c * dim + i] = self.zt[i * m + k];
@@ -297,14 +244,7 @@ impl StructuredLu {
         if self.structured_ok {
             self.y.clear();
             self.y.extend_from_slice(&b[..dim]);
-            tridiagonal_solve(
-                &self.dl,
-                &self.d,
-                &self.du,
-                &self.du2,
-                &self.swapped,
-                &mut self.y[..n],
-            );
+            self.tri.solve_rows(&mut self.y[..n], 1);
             if rank > 0 {
                 self.w.clear();
                 for c in 0..rank {
@@ -339,78 +279,107 @@ impl StructuredLu {
     }
 }
 
-/// [`tridiagonal_solve`] for `m` right-hand sides stored row-major (n x m).
-fn tridiagonal_solve_rows(
-    dl: &[f64],
-    d_inv: &[f64],
-    du: &[f64],
-    du2: &[f64],
-    swapped: &[bool],
-    b: &mut [f64],
-    m: usize,
-) {
-    let n = d_inv.len();
-    if n == 0 || m == 0 {
-        return;
-    }
-    for i in 0..n - 1 {
-        let (top, rest) = b[i * m..].split_at_mut(m);
-        let next = &mut rest[..m];
-        if swapped[i] {
-            for (x, y) in top.iter_mut().zip(next.iter_mut()) {
-                let t = *x;
-                *x = *y;
-                *y = t - dl[i] * *x;
-            }
-        } else {
-            for (x, y) in top.iter().zip(next.iter_mut()) {
-                *y -= dl[i] * x;
-            }
-        }
-    }
-    for i in (0..n).rev() {
-        for k in 0..m {
-            let mut v = b[i * m + k];
-            if i + 1 < n {
-                v -= du[i] * b[(i + 1) * m + k];
-            }
-            if i + 2 < n {
-                v -= du2[i] * b[(i + 2) * m + k];
-            }
-            b[i * m + k] = v * d_inv[i];
-        }
-    }
+/// LU factors of a symmetric tridiagonal matrix with partial pivoting, in the layout
+/// of LAPACK's dgttrf: L's multipliers `dl`, U's diagonal (stored as reciprocals),
+/// first and second superdiagonals `du`, `du2` (the second is fill from row swaps).
+#[derive(Debug, Clone, Default)]
+struct TridiagonalLu {
+    dl: Vec<f64>,
+    d_inv: Vec<f64>,
+    du: Vec<f64>,
+    du2: Vec<f64>,
+    swapped: Vec<bool>,
 }
 
-/// Solve with the factors of [`StructuredLu`]'s tridiagonal block (dgttrs).
-/// `d_inv` holds the reciprocals of U's diagonal.
-fn tridiagonal_solve(
-    dl: &[f64],
-    d_inv: &[f64],
-    du: &[f64],
-    du2: &[f64],
-    swapped: &[bool],
-    b: &mut [f64],
-) {
-    let n = d_inv.len();
-    for i in 0..n.saturating_sub(1) {
-        if swapped[i] {
-            let t = b[i];
-            b[i] = b[i + 1];
-            b[i + 1] = t - dl[i] * b[i];
-        } else {
-            b[i + 1] -= dl[i] * b[i];
+impl TridiagonalLu {
+    /// Factor the matrix with diagonal `diag` and off-diagonal `off` (dgttrf).
+    /// Returns the sign of its determinant, or None if a pivot is at most `tiny`.
+    fn factor(&mut self, diag: &[f64], off: &[f64], tiny: f64) -> Option<f64> {
+        let n = diag.len();
+        let d = &mut self.d_inv;
+        d.clear();
+        d.extend_from_slice(diag);
+        self.dl.clear();
+        self.dl.extend_from_slice(off);
+        self.du.clear();
+        self.du.extend_from_slice(off);
+        self.du2.clear();
+        self.du2.resize(n.saturating_sub(2), 0.0);
+        self.swapped.clear();
+        self.swapped.resize(n.saturating_sub(1), false);
+        let (dl, du) = (&mut self.dl, &mut self.du);
+        let mut sign = 1.0;
+        // eliminate the subdiagonal, swapping rows i and i+1 when the subdiagonal
+        // entry is the larger pivot
+        for i in 0..n.saturating_sub(1) {
+            if d[i].abs() >= dl[i].abs() {
+                if d[i] != 0.0 {
+                    let f = dl[i] / d[i];
+                    dl[i] = f;
+                    d[i + 1] -= f * du[i];
+                }
+            } else {
+                let f = d[i] / dl[i];
+                d[i] = dl[i];
+                dl[i] = f;
+                let t = du[i];
+                du[i] = d[i + 1];
+                d[i + 1] = t - f * d[i + 1];
+                if i + 2 < n {
+                    self.du2[i] = du[i + 1];
+                    du[i + 1] *= -f;
+                }
+                self.swapped[i] = true;
+                sign = -sign;
+            }
         }
+        for p in d.iter_mut() {
+            if p.abs() <= tiny {
+                return None;
+            }
+            if *p < 0.0 {
+                sign = -sign;
+            }
+            *p = 1.0 / *p; // reciprocals: the solves multiply
+        }
+        Some(sign)
     }
-    if n == 0 {
-        return;
-    }
-    b[n - 1] *= d_inv[n - 1];
-    if n > 1 {
-        b[n - 2] = (b[n - 2] - du[n - 2] * b[n - 1]) * d_inv[n - 2];
-    }
-    for i in (0..n.saturating_sub(2)).rev() {
-        b[i] = (b[i] - du[i] * b[i + 1] - du2[i] * b[i + 2]) * d_inv[i];
+
+    /// Solve for `m` right-hand sides stored row-major (n x m) in `b` (dgttrs),
+    /// row-interleaved so the columns' dependency chains overlap.
+    fn solve_rows(&self, b: &mut [f64], m: usize) {
+        let n = self.d_inv.len();
+        if n == 0 || m == 0 {
+            return;
+        }
+        let (dl, du, du2) = (&self.dl, &self.du, &self.du2);
+        for i in 0..n - 1 {
+            let (top, rest) = b[i * m..].split_at_mut(m);
+            let next = &mut rest[..m];
+            if self.swapped[i] {
+                for (x, y) in top.iter_mut().zip(next.iter_mut()) {
+                    let t = *x;
+                    *x = *y;
+                    *y = t - dl[i] * *x;
+                }
+            } else {
+                for (x, y) in top.iter().zip(next.iter_mut()) {
+                    *y -= dl[i] * x;
+                }
+            }
+        }
+        for i in (0..n).rev() {
+            for k in 0..m {
+                let mut v = b[i * m + k];
+                if i + 1 < n {
+                    v -= du[i] * b[(i + 1) * m + k];
+                }
+                if i + 2 < n {
+                    v -= du2[i] * b[(i + 2) * m + k];
+                }
+                b[i * m + k] = v * self.d_inv[i];
+            }
+        }
     }
 }
 

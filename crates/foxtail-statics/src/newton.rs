@@ -68,18 +68,6 @@ pub struct NewtonWorkspace {
     lu: StructuredLu,
 }
 
-impl NewtonWorkspace {
-    /// The Jacobian at the last accepted point, valid after a solve.
-    pub fn jacobian(&self) -> &StructuredJacobian {
-        &self.jac
-    }
-
-    /// Linear solves so far that fell back from the structured to the dense LU.
-    pub fn dense_fallback_solves(&self) -> usize {
-        self.lu.dense_solves
-    }
-}
-
 fn merit(sys: &EquilibriumSystem, r: &[f64]) -> (f64, f64) {
     let mut sum = 0.0;
     let mut max = 0.0f64;
