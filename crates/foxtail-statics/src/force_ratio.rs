@@ -38,6 +38,13 @@ impl ForceRatioReport {
     }
 }
 
+/// The state a path ended in, when it is a sliding equilibrium.
+fn slid(p: &SlidePath) -> Option<&Equilibrium> {
+    p.equilibrium
+        .as_ref()
+        .filter(|_| p.status == PathStatus::Slid)
+}
+
 fn check_height(setup: &BristleSetup, body_height_m: f64) -> Result<(), StaticsError> {
     if body_height_m.is_nan() || body_height_m <= setup.ground_height_m {
         return Err(StaticsError::HeightBelowGround {
@@ -274,22 +281,9 @@ pub fn equilibrium_report(
             found,
         )
     };
-    let slid = |p: &SlidePath| {
-        p.equilibrium
-            .clone()
-            .filter(|_| p.status == PathStatus::Slid)
-    };
     add_own(LoadCase::Neutral, Some(&neutral), &mut found_neutral);
-    add_own(
-        LoadCase::Forward,
-        slid(&forward).as_ref(),
-        &mut found_forward,
-    );
-    add_own(
-        LoadCase::Backward,
-        slid(&backward).as_ref(),
-        &mut found_backward,
-    );
+    add_own(LoadCase::Forward, slid(&forward), &mut found_forward);
+    add_own(LoadCase::Backward, slid(&backward), &mut found_backward);
     let mut branches = found_neutral;
     branches.extend(found_forward);
     branches.extend(found_backward);
