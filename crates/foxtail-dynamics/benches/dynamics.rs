@@ -4,7 +4,9 @@
 //! right-hand-side evaluation under 5 us and one dense finite-difference Jacobian
 //! under 100 us; the 4 s backward drag of the reference bristle
 //! (backward-drag-reference.json, no early stop) under 0.3 s wall; one 2 s force
-//! cycle of the basic robot (the whole robot-basic.json run) under 2 s wall.
+//! cycle of the basic robot (the whole robot-basic.json run) under 2 s wall, and of the
+//! horizontal-force, inchworm and carangiform gaits (16 bristles each; the carangiform's
+//! eight segments make it the slowest).
 //!
 //! The right-hand side and the Jacobian are timed at the basic robot's state at
 //! t = 1 s of its own run (all tips in contact, velocities nonzero); the setup
@@ -225,7 +227,10 @@ fn evaluations(c: &mut Criterion) {
     // the dense one once more here: the filter may have skipped the benchmark above
     fd_jacobian(&mut ode, t, &y, &fx, &mut ytmp, &mut ftmp, &mut jac);
     // As in the integrator, the Jacobian follows f(t, y) at the same point and reuses
-    // its factorised mass matrix (`jacobian_structured_cold` rebuilds it).
+    // its factorised mass matrix (`jacobian_structured_cold` rebuilds it). These two
+    // are the dense da/dy; the integrator itself takes the blocks
+    // (`jacobian_blocks_robot_16x5`, then `iteration_*`).
+    ode.block_iteration = false;
     ode.rhs(t, &y, &mut fx);
     c.bench_function("jacobian_structured_robot_16x5", |b| {
         b.iter(|| {
@@ -234,6 +239,7 @@ fn evaluations(c: &mut Criterion) {
         })
     });
     let mut cold = RobotOde::new(&rb.built.model);
+    cold.block_iteration = false;
     let mut sj_cold = vec![0.0; n * n];
     c.bench_function("jacobian_structured_cold_robot_16x5", |b| {
         b.iter(|| {
@@ -241,6 +247,9 @@ fn evaluations(c: &mut Criterion) {
             black_box(&sj_cold);
         })
     });
+    // once more outside the benchmark, which the filter may have skipped
+    ode.rhs(t, &y, &mut fx);
+    assert!(ode.jacobian(t, &y, &mut sj));
     let half = n / 2;
     // largest difference relative to its row's largest entry
     let mut worst = (0.0f64, 0, 0);
@@ -259,6 +268,36 @@ fn evaluations(c: &mut Criterion) {
          entry {:.3e} (row {}, column {})",
         worst.0, worst.1, worst.2
     );
+
+    // What the integrator does instead: the residual Jacobian and mass blocks, one
+    // real and one complex block factorisation per step-size change, and one real and
+    // one complex solve per Newton iteration (the lambdas of a 1e-4 s step).
+    let mut blocks = RobotOde::new(&rb.built.model);
+    assert!(blocks.solves_iteration_matrices());
+    blocks.rhs(t, &y, &mut fx);
+    let mut unused = vec![0.0; n * n];
+    c.bench_function("jacobian_blocks_robot_16x5", |b| {
+        b.iter(|| {
+            assert!(blocks.jacobian(black_box(t), black_box(&y), &mut unused));
+        })
+    });
+    let h = 1e-4;
+    let (fac1, lambda) = (
+        3.637834252744496 / h,
+        faer::c64::new(2.681082873627752 / h, 3.050430199247411 / h),
+    );
+    c.bench_function("iteration_decompose_robot_16x5", |b| {
+        b.iter(|| assert!(blocks.decompose(black_box(fac1), black_box(lambda))))
+    });
+    let mut re: Vec<f64> = (0..n).map(|i| (i % 7) as f64 - 3.0).collect();
+    let mut im: Vec<f64> = (0..n).map(|i| (i % 5) as f64 - 2.0).collect();
+    let mut x = re.clone();
+    c.bench_function("iteration_solve_real_and_complex_robot_16x5", |b| {
+        b.iter(|| {
+            blocks.solve_real(black_box(&mut x));
+            blocks.solve_complex(black_box(&mut re), black_box(&mut im));
+        })
+    });
 }
 
 /// Benchmark one whole run of a built model from `y0`.
@@ -297,7 +336,11 @@ fn runs(c: &mut Criterion) {
 /// One 2 s gait cycle of the 16-bristle robots (issue target: under 2 s on one core),
 /// and a ten-cycle run reported once to show the cost per cycle does not grow.
 fn gaits(c: &mut Criterion) {
-    for name in ["gait-horizontal-force.json", "gait-inchworm.json"] {
+    for name in [
+        "gait-horizontal-force.json",
+        "gait-inchworm.json",
+        "gait-carangiform.json",
+    ] {
         let mut sc = load(name);
         let (built, y0) = prepare(&sc);
         sc.simulation.duration_s = 20.0;

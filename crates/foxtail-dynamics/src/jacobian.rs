@@ -22,6 +22,7 @@
 //! the result agrees with the dense finite-difference Jacobian to its truncation error
 //! (tests/jacobian.rs).
 
+use crate::iteration::{BlockIteration, MassBlocks};
 use crate::model::{Model, Workspace};
 
 /// Buffers for [`StructuredJacobian::evaluate`], reused across calls.
@@ -66,6 +67,43 @@ impl StructuredJacobian {
         acc: &[f64],
         jac: &mut [f64],
     ) {
+        self.residual_columns(model, t, y, acc, None);
+        let nf = model.n_free();
+        let ns = 2 * nf;
+        // da/dy = M^-1 dr/dy, column by column with the base factorisation
+        model.solve_columns_into_rows(
+            base,
+            &mut self.cols,
+            &self.owner,
+            &mut jac[nf * ns..2 * nf * ns],
+        );
+    }
+
+    /// The blocks of the iteration matrices at `(t, y)` for [`BlockIteration`]: the
+    /// residual Jacobian `[R_q | R_v]` and the mass blocks, with `acc` the
+    /// accelerations at the same point. No solves with `M`.
+    pub fn evaluate_blocks(
+        &mut self,
+        model: &Model,
+        t: f64,
+        y: &[f64],
+        acc: &[f64],
+        it: &mut BlockIteration,
+    ) {
+        self.residual_columns(model, t, y, acc, Some(&mut it.mass));
+        std::mem::swap(&mut self.cols, &mut it.r);
+    }
+
+    /// `dr/dy` into `cols` (column-major, `nf` rows per column) and each column's
+    /// owning bristle into `owner`; the mass blocks at the base point into `mass`.
+    fn residual_columns(
+        &mut self,
+        model: &Model,
+        t: f64,
+        y: &[f64],
+        acc: &[f64],
+        mass: Option<&mut MassBlocks>,
+    ) {
         model.expand(t, y, &mut self.q, &mut self.qd, &mut self.qdd_p);
         let nf = model.n_free();
         let nc = model.n_coords();
@@ -86,6 +124,9 @@ impl StructuredJacobian {
             v.resize((nbr + 1) * nb, 0.0);
         }
         model.assemble(t, &self.q, &self.qd, &mut self.pert, true);
+        if let Some(mass) = mass {
+            model.mass_blocks(&self.pert, mass);
+        }
         model.residual_parts(&self.pert, &self.qdd, &mut self.link0, &mut self.body0);
 
         // dr/dy column by column (rows free-indexed), column-major in `cols`; entries
@@ -168,13 +209,5 @@ impl StructuredJacobian {
                 }
             }
         }
-
-        // da/dy = M^-1 dr/dy, column by column with the base factorisation
-        model.solve_columns_into_rows(
-            base,
-            &mut self.cols,
-            &self.owner,
-            &mut jac[nf * ns..2 * nf * ns],
-        );
     }
 }

@@ -8,6 +8,8 @@
 //!   prescribed coordinates eliminated and a block-elimination solve.
 //! - [`jacobian`]: the structured (coloured, inverse-dynamics) Jacobian for the
 //!   integrator.
+//! - [`iteration`]: the integrator's Newton iteration matrices, factorised by block
+//!   elimination over the bristles instead of a dense LU.
 //! - [`radau`]: the three-stage Radau IIA integrator (order 5, L-stable).
 //! - [`sim`]: running a scenario, samples and the run report.
 //! - [`profile`]: prescribed functions of time.
@@ -20,6 +22,7 @@
 //! measurements behind its linear algebra).
 
 pub mod error;
+pub mod iteration;
 pub mod jacobian;
 pub mod model;
 pub mod profile;

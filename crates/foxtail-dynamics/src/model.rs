@@ -21,6 +21,7 @@
 use foxtail_model::trig::{sin_cos, sin_cos_into};
 use foxtail_model::{ContactLaw, LinkageSpring};
 
+use crate::iteration::{lu_factor, lu_solve_factored, MassBlocks};
 use crate::profile::{Profile, ProfileValue};
 
 /// Which wall a bristle points at.
@@ -380,63 +381,6 @@ fn wall_force(
         }
     }
     f
-}
-
-/// LU factorisation in place with partial pivoting (row-major n x n); `piv[k]` is the
-/// row swapped with row k at step k. Returns false if singular.
-fn lu_factor(a: &mut [f64], n: usize, piv: &mut Vec<usize>) -> bool {
-    piv.clear();
-    for k in 0..n {
-        let mut p = k;
-        for i in (k + 1)..n {
-            if a[i * n + k].abs() > a[p * n + k].abs() {
-                p = i;
-            }
-        }
-        piv.push(p);
-        if a[p * n + k] == 0.0 || !a[p * n + k].is_finite() {
-            return false;
-        }
-        if p != k {
-            for j in 0..n {
-                a.swap(k * n + j, p * n + j);
-            }
-        }
-        for i in (k + 1)..n {
-            let f = a[i * n + k] / a[k * n + k];
-            a[i * n + k] = f;
-            for j in (k + 1)..n {
-                a[i * n + j] -= f * a[k * n + j];
-            }
-        }
-    }
-    true
-}
-
-/// Solve with the factors of [`lu_factor`], in place.
-fn lu_solve_factored(a: &[f64], n: usize, piv: &[usize], b: &mut [f64]) {
-    for k in 0..n {
-        b.swap(k, piv[k]);
-        for i in (k + 1)..n {
-            b[i] -= a[i * n + k] * b[k];
-        }
-    }
-    for i in (0..n).rev() {
-        let mut s = b[i];
-        for j in (i + 1)..n {
-            s -= a[i * n + j] * b[j];
-        }
-        b[i] = s / a[i * n + i];
-    }
-}
-
-/// Solve a small dense system in place (partial pivoting). Returns false if singular.
-fn lu_solve(a: &mut [f64], n: usize, b: &mut [f64], piv: &mut Vec<usize>) -> bool {
-    if !lu_factor(a, n, piv) {
-        return false;
-    }
-    lu_solve_factored(a, n, piv, b);
-    true
 }
 
 impl Model {
@@ -918,6 +862,33 @@ impl Model {
         ws.poses = poses;
     }
 
+    /// The free-coordinate mass-matrix blocks of the last [`Model::assemble`] into `ws`
+    /// (which must not have been factorised since), for the block iteration matrices
+    /// of [`crate::iteration`]: `M_bb` over the free body coordinates, and per bristle
+    /// `M_kk` and `M_kb = U_k P_k` over the free body coordinates.
+    pub(crate) fn mass_blocks(&self, ws: &Workspace, out: &mut MassBlocks) {
+        let nb = self.n_body();
+        let bfree = &self.free_body;
+        out.mbb.clear();
+        for &a in bfree {
+            out.mbb.extend(bfree.iter().map(|&b| ws.mbb[a * nb + b]));
+        }
+        let nbr = self.bristles.len();
+        out.mkk.resize(nbr, Vec::new());
+        out.mkb.resize(nbr, Vec::new());
+        for (k, br) in self.bristles.iter().enumerate() {
+            let n = br.chain.n_links;
+            out.mkk[k].clear();
+            out.mkk[k].extend_from_slice(&ws.mkk[k][..n * n]);
+            let (jx, jy) = (&ws.jpx[k], &ws.jpy[k]);
+            let mkb = &mut out.mkb[k];
+            mkb.clear();
+            for uj in ws.u[k].chunks_exact(2) {
+                mkb.extend(bfree.iter().map(|&b| uj[0] * jx[b] + uj[1] * jy[b]));
+            }
+        }
+    }
+
     /// Bristles `k..k + L` (of one link count n): their blocks M_kk factorised in
     /// place, and `[W h] = M_kk^-1 [U b_k]` solved into `cols[0..L]` (row-major
     /// n x 3, interleaved), `b_k` taken from `x`. False if a block is not positive
@@ -1329,5 +1300,9 @@ impl Model {
 
 /// Dense solve used outside the hot loop (eigen-analysis helpers).
 pub fn dense_solve(a: &mut [f64], n: usize, b: &mut [f64], piv: &mut Vec<usize>) -> bool {
-    lu_solve(a, n, b, piv)
+    if !lu_factor(a, n, piv) {
+        return false;
+    }
+    lu_solve_factored(a, n, piv, b);
+    true
 }

@@ -82,6 +82,15 @@
 //! faer wins at every size for the factorisations (the `2n` real system costs about four
 //! times the flops of the complex one), and the solves are comparable, so faer is used.
 //!
+//! A system whose iteration matrices have structure the dense LU cannot see may factorise
+//! and solve them itself ([`OdeSystem::solves_iteration_matrices`]): the integrator then
+//! calls [`OdeSystem::decompose`], [`OdeSystem::solve_real`] and
+//! [`OdeSystem::solve_complex`] where it would use faer, with the same `fac1` and
+//! `(alpha + i beta)/h`, and the Newton iteration, error estimate and reuse rules are
+//! unchanged. The robot model does this ([`crate::iteration`]): its matrices are
+//! block-arrow shaped once multiplied by the mass matrix, and eliminating them bristle by
+//! bristle halved the wall time of the carangiform gait (8.3 s to 4.5 s for three cycles).
+//!
 //! # Why Radau IIA
 //!
 //! The target systems (link chains with stiff, lightly damped torsional modes at tens of
@@ -153,6 +162,24 @@ pub trait OdeSystem {
     fn second_order_half(&self) -> Option<usize> {
         None
     }
+    /// True if the system factorises and solves the iteration matrices itself, with
+    /// [`OdeSystem::decompose`], [`OdeSystem::solve_real`] and
+    /// [`OdeSystem::solve_complex`], from the Jacobian of its last
+    /// [`OdeSystem::jacobian`] call. That call must then return true; it need not fill
+    /// `jac`, but a non-finite entry written there is still reported as a non-finite
+    /// Jacobian. Default false (the integrator's dense LU).
+    fn solves_iteration_matrices(&self) -> bool {
+        false
+    }
+    /// Factorise `fac1 - J` and `lambda - J` at the last Jacobian; false if either is
+    /// singular. Only called if [`OdeSystem::solves_iteration_matrices`].
+    fn decompose(&mut self, _fac1: f64, _lambda: c64) -> bool {
+        false
+    }
+    /// Solve `(fac1 - J) x = b` in place (all `dim()` states).
+    fn solve_real(&mut self, _x: &mut [f64]) {}
+    /// Solve `(lambda - J) (re + i im) = b` in place.
+    fn solve_complex(&mut self, _re: &mut [f64], _im: &mut [f64]) {}
 }
 
 /// Settings of the Radau IIA integrator.
@@ -810,7 +837,16 @@ impl Work {
     ) -> Result<(), IntegrationError> {
         let n = self.n;
         stats.jacobian_evals += 1;
-        if !sys.jacobian(t, y, &mut self.jac) {
+        let analytic = sys.jacobian(t, y, &mut self.jac);
+        if !analytic && sys.solves_iteration_matrices() {
+            return Err(IntegrationError::InvalidSetting {
+                field: "jacobian",
+                reason: "a system that solves its own iteration matrices must evaluate its \
+                         Jacobian (OdeSystem::jacobian returned false)"
+                    .into(),
+            });
+        }
+        if !analytic {
             self.ytmp.copy_from_slice(y);
             for j in 0..n {
                 let ysafe = y[j];
@@ -997,6 +1033,7 @@ pub fn integrate<S: OdeSystem>(
 
     let k = Coeffs::new();
     let half = sys.second_order_half();
+    let own = sys.solves_iteration_matrices();
     let mut w = Work::new(n, half, settings);
     let mut stats = IntegrationStats::default();
     let mut t = t0;
@@ -1103,7 +1140,12 @@ pub fn integrate<S: OdeSystem>(
             alphn = k.alph / h;
             betan = k.beta / h;
             stats.lu_factorizations += 1;
-            if !w.lin.decompose(&w.jac, fac1, alphn, betan) {
+            let regular = if own {
+                sys.decompose(fac1, c64::new(alphn, betan))
+            } else {
+                w.lin.decompose(&w.jac, fac1, alphn, betan)
+            };
+            if !regular {
                 nsing += 1;
                 if nsing >= 5 {
                     fail!(IntegrationError::SingularMatrix { t });
@@ -1187,8 +1229,13 @@ pub fn integrate<S: OdeSystem>(
                 w.z2[i] = TI21 * a1 + TI22 * a2 + TI23 * a3 + s2 * alphn - s3 * betan;
                 w.z3[i] = TI31 * a1 + TI32 * a2 + TI33 * a3 + s3 * alphn + s2 * betan;
             }
-            w.lin.solve_real(&mut w.z1);
-            w.lin.solve_complex(&mut w.z2, &mut w.z3);
+            if own {
+                sys.solve_real(&mut w.z1);
+                sys.solve_complex(&mut w.z2, &mut w.z3);
+            } else {
+                w.lin.solve_real(&mut w.z1);
+                w.lin.solve_complex(&mut w.z2, &mut w.z3);
+            }
             newt += 1;
             stats.newton_iterations += 1;
             let mut sum = 0.0;
@@ -1266,7 +1313,11 @@ pub fn integrate<S: OdeSystem>(
             w.f2[i] = e;
             w.ftmp[i] = e + w.fx[i];
         }
-        w.lin.solve_real(&mut w.ftmp);
+        if own {
+            sys.solve_real(&mut w.ftmp);
+        } else {
+            w.lin.solve_real(&mut w.ftmp);
+        }
         let mut err = error_norm(&w.ftmp, &w.scal);
         if err >= 1.0 && (first || reject) {
             for i in 0..n {
@@ -1277,7 +1328,11 @@ pub fn integrate<S: OdeSystem>(
             for i in 0..n {
                 w.ftmp[i] = w.f1[i] + w.f2[i];
             }
-            w.lin.solve_real(&mut w.ftmp);
+            if own {
+                sys.solve_real(&mut w.ftmp);
+            } else {
+                w.lin.solve_real(&mut w.ftmp);
+            }
             err = error_norm(&w.ftmp, &w.scal);
         }
 

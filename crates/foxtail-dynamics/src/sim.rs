@@ -5,6 +5,9 @@ use std::time::Instant;
 
 use serde::Serialize;
 
+use faer::c64;
+
+use crate::iteration::BlockIteration;
 use crate::jacobian::StructuredJacobian;
 use crate::model::{Model, TipForces, Workspace};
 use crate::radau::{integrate, Control, IntegrationStats, OdeSystem, RadauSettings};
@@ -22,7 +25,12 @@ pub struct RobotOde<'a> {
     /// Use the structured Jacobian (default); false hands the integrator a dense
     /// finite-difference one (for comparisons).
     pub structured_jacobian: bool,
+    /// Factorise the iteration matrices by block elimination over the bristles
+    /// ([`crate::iteration`], default); false hands the integrator the dense Jacobian
+    /// for its own dense LU (for comparisons). Needs `structured_jacobian`.
+    pub block_iteration: bool,
     sj: StructuredJacobian,
+    it: BlockIteration,
     /// The point of the last successful right-hand side (whose factorised mass matrix
     /// is still in `ws`), for the Jacobian that follows it.
     last_t: f64,
@@ -38,7 +46,9 @@ impl<'a> RobotOde<'a> {
             acc: vec![0.0; model.n_free()],
             singular: false,
             structured_jacobian: true,
+            block_iteration: true,
             sj: StructuredJacobian::default(),
+            it: BlockIteration::for_model(model),
             last_t: f64::NAN,
             last_y: Vec::new(),
         }
@@ -94,13 +104,37 @@ impl OdeSystem for RobotOde<'_> {
             jac[nf * 2 * nf..].fill(f64::NAN);
             return true;
         }
-        self.sj
-            .evaluate(self.model, t, y, &mut self.ws, &self.acc, jac);
+        if self.block_iteration {
+            self.sj
+                .evaluate_blocks(self.model, t, y, &self.acc, &mut self.it);
+            if !self.it.is_finite() {
+                jac[jac.len() - 1] = f64::NAN;
+            }
+        } else {
+            self.sj
+                .evaluate(self.model, t, y, &mut self.ws, &self.acc, jac);
+        }
         true
     }
 
     fn second_order_half(&self) -> Option<usize> {
         Some(self.model.n_free())
+    }
+
+    fn solves_iteration_matrices(&self) -> bool {
+        self.structured_jacobian && self.block_iteration
+    }
+
+    fn decompose(&mut self, fac1: f64, lambda: c64) -> bool {
+        self.it.decompose(fac1, lambda)
+    }
+
+    fn solve_real(&mut self, x: &mut [f64]) {
+        self.it.solve_real(x);
+    }
+
+    fn solve_complex(&mut self, re: &mut [f64], im: &mut [f64]) {
+        self.it.solve_complex(re, im);
     }
 }
 

@@ -50,6 +50,8 @@ fn check(name: &str, t: f64, speed: f64, lower_m: f64) {
 fn compare(name: &str, model: &foxtail_dynamics::Model, t: f64, y: &[f64]) {
     let nf = model.n_free();
     let mut ode = RobotOde::new(model);
+    // the dense da/dy (the integrator itself takes the blocks, tests/iteration.rs)
+    ode.block_iteration = false;
     let fd = dense_fd(&mut ode, t, y);
     let n = 2 * nf;
     let mut sj = vec![f64::NAN; n * n];

@@ -1,0 +1,495 @@
+//! The integrator's Newton iteration matrices, factorised by block elimination over
+//! the bristles.
+//!
+//! Radau IIA needs, at every change of step size, one real and one complex
+//! factorisation of `lambda - J` (see [`crate::radau`]); in the second-order form that
+//! is `E(lambda) = lambda - B - A / lambda` with `A = da/dq`, `B = da/dv`. `E` itself
+//! is dense: `a = M^-1 f` couples every bristle to every other through the body. But
+//! with `R = d/dy [f - M a0]` the residual Jacobian of [`crate::jacobian`]
+//! (`M A = R_q`, `M B = R_v`),
+//!
+//! `lambda M E(lambda) = G(lambda) = lambda^2 M - lambda R_v - R_q`,
+//!
+//! and `G` has the same block-arrow shape as `M` and `R`: bristle `k`'s rows touch only
+//! its own links and the free body coordinates. So `E x2 = r2 + A r1 / lambda` is
+//! solved as `G x2 = lambda M r2 + R_q r1`, with `G` eliminated bristle by bristle (a
+//! small pivoted LU of each `G_kk`, then the body's Schur complement
+//! `S = G_bb - sum_k G_bk G_kk^-1 G_kb`, also pivoted). This is the same matrix as the
+//! dense reduced form, only factorised in another order: for the 16-bristle x
+//! 5-link robot (83 free coordinates, 3 of them the body's) it is about 25 000 flops
+//! for both factorisations instead of about 1.9 million for faer's dense LU of the
+//! `83 x 83` real and complex matrices, and it needs no `M^-1` column solves in the
+//! Jacobian. On the carangiform gait (three 2 s cycles, 27 700 steps, 31 000
+//! factorisations) the run went from 8.3 s to 4.5 s wall with the same steps to within
+//! 0.3 % and the same travel per cycle to 1e-6.
+//!
+//! `G` is formed from `M`, `R_v` and `R_q` directly, while the dense `E` first
+//! multiplies them by `M^-1` (tiny link inertias against the steep slope of a stuck
+//! tip's friction law at Table 1's regularisation). On the backward drags the step-size
+//! controller takes far fewer steps with `G` (the 13.9 mm drag 400 instead of 3616, the
+//! 14.0 mm one 44 000 instead of 67 000, with 2.5 instead of 3.1 Newton iterations per
+//! step on the first), with the same sliding forces to 1e-13; we attribute that to
+//! round-off in the dense form, which the drags' erratic step counts had shown before.
+//!
+//! Pivoting is partial within each bristle block and within the Schur complement; the
+//! elimination order (bristles first, the body last) is fixed. Each `G_kk` is
+//! `lambda^2 M_kk + K_kk - lambda R_v,kk` with `M_kk` positive definite and the root
+//! spring making the link stiffness `K_kk = -R_q,kk` regular, and `Re lambda > 0`, so
+//! the blocks do not become singular where the whole matrix is regular; a zero or
+//! non-finite pivot is reported as a singular matrix, and the integrator then halves
+//! the step as it does for the dense factorisation.
+
+use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub, SubAssign};
+
+use faer::c64;
+
+use crate::model::Model;
+
+/// The arithmetic the block elimination needs, for `f64` (the real iteration matrix)
+/// and `c64` (the complex one).
+pub(crate) trait Scalar:
+    Copy
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+    + Mul<f64, Output = Self>
+    + AddAssign
+    + SubAssign
+{
+    const ZERO: Self;
+    /// `|re| + |im|`: the pivot size (LAPACK's `cabs1`).
+    fn size(self) -> f64;
+    fn real(x: f64) -> Self;
+}
+
+impl Scalar for f64 {
+    const ZERO: Self = 0.0;
+    #[inline]
+    fn size(self) -> f64 {
+        self.abs()
+    }
+    #[inline]
+    fn real(x: f64) -> Self {
+        x
+    }
+}
+
+impl Scalar for c64 {
+    const ZERO: Self = c64::new(0.0, 0.0);
+    #[inline]
+    fn size(self) -> f64 {
+        self.re.abs() + self.im.abs()
+    }
+    #[inline]
+    fn real(x: f64) -> Self {
+        c64::new(x, 0.0)
+    }
+}
+
+/// LU factorisation with partial pivoting of the row-major `n x n` matrix `a`, in
+/// place (unit lower factor below the diagonal). Returns false on a zero or
+/// non-finite pivot.
+pub(crate) fn lu_factor<T: Scalar>(a: &mut [T], n: usize, piv: &mut Vec<usize>) -> bool {
+    piv.clear();
+    for k in 0..n {
+        let mut p = k;
+        for i in (k + 1)..n {
+            if a[i * n + k].size() > a[p * n + k].size() {
+                p = i;
+            }
+        }
+        piv.push(p);
+        let size = a[p * n + k].size();
+        if size == 0.0 || !size.is_finite() {
+            return false;
+        }
+        if p != k {
+            for j in 0..n {
+                a.swap(k * n + j, p * n + j);
+            }
+        }
+        for i in (k + 1)..n {
+            let f = a[i * n + k] / a[k * n + k];
+            a[i * n + k] = f;
+            for j in (k + 1)..n {
+                let u = a[k * n + j];
+                a[i * n + j] -= f * u;
+            }
+        }
+    }
+    true
+}
+
+/// Solve with the factors of [`lu_factor`], in place.
+///
+/// The row swaps are all applied before the forward substitution: [`lu_factor`] swaps
+/// whole rows, multipliers included, so its unit lower factor belongs to the final row
+/// order (`P A = L U`), and interleaving each swap with its column's elimination would
+/// pair later-swapped rows with the wrong multipliers.
+pub(crate) fn lu_solve_factored<T: Scalar>(a: &[T], n: usize, piv: &[usize], b: &mut [T]) {
+    for (k, &p) in piv.iter().enumerate().take(n) {
+        b.swap(k, p);
+    }
+    for k in 0..n {
+        let bk = b[k];
+        for i in (k + 1)..n {
+            b[i] -= a[i * n + k] * bk;
+        }
+    }
+    for i in (0..n).rev() {
+        let mut s = b[i];
+        for j in (i + 1)..n {
+            s -= a[i * n + j] * b[j];
+        }
+        b[i] = s / a[i * n + i];
+    }
+}
+
+/// The free-coordinate mass-matrix blocks at the Jacobian's point: `M_bb` over the free
+/// body coordinates (row-major `nbf x nbf`), and per bristle `M_kk` (row-major
+/// `n x n`) and `M_kb` (row-major `n x nbf`).
+#[derive(Debug, Clone, Default)]
+pub struct MassBlocks {
+    pub(crate) mbb: Vec<f64>,
+    pub(crate) mkk: Vec<Vec<f64>>,
+    pub(crate) mkb: Vec<Vec<f64>>,
+}
+
+/// One factorised `G(lambda)`.
+#[derive(Debug, Clone, Default)]
+struct BlockLu<T> {
+    lambda: T,
+    /// Per bristle: the LU factors of `G_kk`, its pivots, `X_k = G_kk^-1 G_kb`
+    /// (row-major `n x nbf`) and `G_bk` (row-major `nbf x n`).
+    gkk: Vec<Vec<T>>,
+    piv: Vec<Vec<usize>>,
+    xkb: Vec<Vec<T>>,
+    gbk: Vec<Vec<T>>,
+    /// The body's Schur complement, factorised, and its pivots.
+    schur: Vec<T>,
+    schur_piv: Vec<usize>,
+    /// Right-hand side / solution, free-indexed, and the body unknowns.
+    rhs: Vec<T>,
+    xb: Vec<T>,
+}
+
+/// The structured iteration matrices: the Jacobian's blocks frozen at its point, and
+/// the factorisations of `G` at the integrator's real and complex `lambda`.
+#[derive(Debug, Clone, Default)]
+pub struct BlockIteration {
+    /// Free coordinates.
+    nf: usize,
+    /// Free indices of the free body coordinates.
+    body: Vec<usize>,
+    /// Per bristle: (first free index, link count).
+    bristles: Vec<(usize, usize)>,
+    /// Mass blocks at the Jacobian's point.
+    pub(crate) mass: MassBlocks,
+    /// `[R_q | R_v]`, column-major `nf x 2 nf` (structural zeros included, never read).
+    pub(crate) r: Vec<f64>,
+    real: BlockLu<f64>,
+    complex: BlockLu<c64>,
+    /// The complex right-hand side.
+    cr: Vec<c64>,
+}
+
+impl BlockIteration {
+    /// Empty buffers laid out for `model`'s free coordinates.
+    pub fn for_model(model: &Model) -> Self {
+        BlockIteration {
+            nf: model.n_free(),
+            body: model
+                .free_body
+                .iter()
+                .map(|&b| model.free_of[b].expect("free body coordinate"))
+                .collect(),
+            bristles: model
+                .bristles
+                .iter()
+                .map(|b| {
+                    let f0 = model.free_of[b.offset].expect("bristle links are free");
+                    (f0, b.chain.n_links)
+                })
+                .collect(),
+            ..Default::default()
+        }
+    }
+
+    /// Whether the Jacobian blocks are all finite.
+    pub fn is_finite(&self) -> bool {
+        self.r.iter().all(|v| v.is_finite())
+            && self.mass.mbb.iter().all(|v| v.is_finite())
+            && self.mass.mkk.iter().flatten().all(|v| v.is_finite())
+            && self.mass.mkb.iter().flatten().all(|v| v.is_finite())
+    }
+
+    /// `R_q[i][j]` and `R_v[i][j]` (free indices).
+    #[inline]
+    fn rq(&self, i: usize, j: usize) -> f64 {
+        self.r[j * self.nf + i]
+    }
+    #[inline]
+    fn rv(&self, i: usize, j: usize) -> f64 {
+        self.r[(self.nf + j) * self.nf + i]
+    }
+
+    /// Factorise `G(fac1)` and `G(alpha + i beta)`. False if either is singular.
+    pub fn decompose(&mut self, fac1: f64, lambda: c64) -> bool {
+        let mut real = std::mem::take(&mut self.real);
+        let mut complex = std::mem::take(&mut self.complex);
+        let ok = self.factor(&mut real, fac1) && self.factor(&mut complex, lambda);
+        self.real = real;
+        self.complex = complex;
+        ok
+    }
+
+    fn factor<T: Scalar>(&self, lu: &mut BlockLu<T>, lambda: T) -> bool {
+        let nbf = self.body.len();
+        let l2 = lambda * lambda;
+        let g =
+            |m: f64, i: usize, j: usize| l2 * m - lambda * self.rv(i, j) - T::real(self.rq(i, j));
+        lu.lambda = lambda;
+        lu.schur.clear();
+        for (r, &a) in self.body.iter().enumerate() {
+            for (c, &b) in self.body.iter().enumerate() {
+                lu.schur.push(g(self.mass.mbb[r * nbf + c], a, b));
+            }
+        }
+        let nbr = self.bristles.len();
+        for v in [&mut lu.gkk, &mut lu.xkb, &mut lu.gbk] {
+            v.resize(nbr, Vec::new());
+        }
+        lu.piv.resize(nbr, Vec::new());
+        for (k, &(f0, n)) in self.bristles.iter().enumerate() {
+            let (mkk, mkb) = (&self.mass.mkk[k], &self.mass.mkb[k]);
+            let gkk = &mut lu.gkk[k];
+            gkk.clear();
+            for i in 0..n {
+                for j in 0..n {
+                    gkk.push(g(mkk[i * n + j], f0 + i, f0 + j));
+                }
+            }
+            if !lu_factor(gkk, n, &mut lu.piv[k]) {
+                return false;
+            }
+            // X_k = G_kk^-1 G_kb, one body column at a time
+            let xkb = &mut lu.xkb[k];
+            xkb.clear();
+            xkb.resize(n * nbf, T::ZERO);
+            let col = &mut lu.rhs;
+            for (c, &b) in self.body.iter().enumerate() {
+                col.clear();
+                col.extend((0..n).map(|i| g(mkb[i * nbf + c], f0 + i, b)));
+                lu_solve_factored(gkk, n, &lu.piv[k], col);
+                for i in 0..n {
+                    xkb[i * nbf + c] = col[i];
+                }
+            }
+            // G_bk, and S -= G_bk X_k
+            let gbk = &mut lu.gbk[k];
+            gbk.clear();
+            for (r, &a) in self.body.iter().enumerate() {
+                for j in 0..n {
+                    gbk.push(g(mkb[j * nbf + r], a, f0 + j));
+                }
+                for c in 0..nbf {
+                    let mut s = T::ZERO;
+                    for j in 0..n {
+                        s += gbk[r * n + j] * xkb[j * nbf + c];
+                    }
+                    lu.schur[r * nbf + c] -= s;
+                }
+            }
+        }
+        nbf == 0 || lu_factor(&mut lu.schur, nbf, &mut lu.schur_piv)
+    }
+
+    /// `out = lambda M r2 + R_q r1` (free-indexed), the right-hand side of `G x2`.
+    fn reduced_rhs<T: Scalar>(&self, lambda: T, r1: &[T], r2: &[T], out: &mut Vec<T>) {
+        let nf = self.nf;
+        let nbf = self.body.len();
+        out.clear();
+        out.resize(nf, T::ZERO);
+        // R_q r1 by columns: a bristle's column touches its own rows and the body's
+        for &(f0, n) in &self.bristles {
+            for j in f0..f0 + n {
+                let x = r1[j];
+                let col = &self.r[j * nf..(j + 1) * nf];
+                for i in f0..f0 + n {
+                    out[i] += x * col[i];
+                }
+                for &a in &self.body {
+                    out[a] += x * col[a];
+                }
+            }
+        }
+        for &b in &self.body {
+            let x = r1[b];
+            let col = &self.r[b * nf..(b + 1) * nf];
+            for (o, &c) in out.iter_mut().zip(col) {
+                *o += x * c;
+            }
+        }
+        // lambda M r2
+        let mbb = &self.mass.mbb;
+        for (r, &a) in self.body.iter().enumerate() {
+            let mut s = T::ZERO;
+            for (c, &b) in self.body.iter().enumerate() {
+                s += r2[b] * mbb[r * nbf + c];
+            }
+            out[a] += lambda * s;
+        }
+        for (k, &(f0, n)) in self.bristles.iter().enumerate() {
+            let (mkk, mkb) = (&self.mass.mkk[k], &self.mass.mkb[k]);
+            for i in 0..n {
+                let mut s = T::ZERO;
+                for j in 0..n {
+                    s += r2[f0 + j] * mkk[i * n + j];
+                }
+                for (c, &b) in self.body.iter().enumerate() {
+                    s += r2[b] * mkb[i * nbf + c];
+                }
+                out[f0 + i] += lambda * s;
+                // the body rows: M_bk r2_k = M_kb^T r2_k
+                for (c, &b) in self.body.iter().enumerate() {
+                    out[b] += lambda * (r2[f0 + i] * mkb[i * nbf + c]);
+                }
+            }
+        }
+    }
+
+    /// Solve `G x = lu.rhs` in place.
+    fn solve_g<T: Scalar>(&self, lu: &mut BlockLu<T>) {
+        let nbf = self.body.len();
+        let mut xb = std::mem::take(&mut lu.xb);
+        xb.clear();
+        xb.extend(self.body.iter().map(|&a| lu.rhs[a]));
+        for (k, &(f0, n)) in self.bristles.iter().enumerate() {
+            let yk = &mut lu.rhs[f0..f0 + n];
+            lu_solve_factored(&lu.gkk[k], n, &lu.piv[k], yk);
+            let gbk = &lu.gbk[k];
+            for r in 0..nbf {
+                let mut s = T::ZERO;
+                for j in 0..n {
+                    s += gbk[r * n + j] * yk[j];
+                }
+                xb[r] -= s;
+            }
+        }
+        if nbf > 0 {
+            lu_solve_factored(&lu.schur, nbf, &lu.schur_piv, &mut xb);
+        }
+        for (r, &a) in self.body.iter().enumerate() {
+            lu.rhs[a] = xb[r];
+        }
+        for (k, &(f0, n)) in self.bristles.iter().enumerate() {
+            let xkb = &lu.xkb[k];
+            for i in 0..n {
+                let mut s = T::ZERO;
+                for c in 0..nbf {
+                    s += xkb[i * nbf + c] * xb[c];
+                }
+                lu.rhs[f0 + i] -= s;
+            }
+        }
+        lu.xb = xb;
+    }
+
+    /// Solve `(fac1 - J) x = b` in place (`x = (x1, x2)`, `2 nf` entries).
+    pub fn solve_real(&mut self, x: &mut [f64]) {
+        let nf = self.nf;
+        let mut lu = std::mem::take(&mut self.real);
+        let lambda = lu.lambda;
+        let (r1, r2) = x.split_at_mut(nf);
+        self.reduced_rhs(lambda, r1, r2, &mut lu.rhs);
+        self.solve_g(&mut lu);
+        let inv = 1.0 / lambda;
+        for ((a, b), x2) in r1.iter_mut().zip(r2.iter_mut()).zip(&lu.rhs) {
+            *a = (*a + x2) * inv;
+            *b = *x2;
+        }
+        self.real = lu;
+    }
+
+    /// Solve `((alpha + i beta) - J) (re + i im) = b` in place.
+    pub fn solve_complex(&mut self, re: &mut [f64], im: &mut [f64]) {
+        let nf = self.nf;
+        let mut lu = std::mem::take(&mut self.complex);
+        let lambda = lu.lambda;
+        let mut r = std::mem::take(&mut self.cr);
+        r.clear();
+        r.extend(re.iter().zip(im.iter()).map(|(a, b)| c64::new(*a, *b)));
+        self.reduced_rhs(lambda, &r[..nf], &r[nf..], &mut lu.rhs);
+        self.solve_g(&mut lu);
+        let inv = lambda.inv();
+        for i in 0..nf {
+            let x2 = lu.rhs[i];
+            let x1 = (r[i] + x2) * inv;
+            re[i] = x1.re;
+            im[i] = x1.im;
+            re[nf + i] = x2.re;
+            im[nf + i] = x2.im;
+        }
+        self.complex = lu;
+        self.cr = r;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A matrix whose partial pivoting swaps rows at later steps too (the case an
+    /// interleaved swap-and-eliminate solve gets wrong).
+    fn matrix(n: usize) -> Vec<f64> {
+        let mut state = 12345u64;
+        (0..n * n)
+            .map(|_| {
+                state = state
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+            })
+            .collect()
+    }
+
+    fn check<T: Scalar + std::fmt::Debug>(n: usize, shift: T) {
+        let a: Vec<T> = matrix(n).into_iter().map(|v| T::real(v) + shift).collect();
+        let mut lu = a.clone();
+        let mut piv = Vec::new();
+        assert!(lu_factor(&mut lu, n, &mut piv));
+        assert!(
+            piv.iter().enumerate().skip(1).any(|(k, &p)| p != k),
+            "the test matrix must swap after the first step: {piv:?}"
+        );
+        let b: Vec<T> = (0..n).map(|i| T::real(i as f64 + 1.0)).collect();
+        let mut x = b.clone();
+        lu_solve_factored(&lu, n, &piv, &mut x);
+        for i in 0..n {
+            let mut s = T::ZERO;
+            for j in 0..n {
+                s += a[i * n + j] * x[j];
+            }
+            let r = (s - b[i]).size();
+            assert!(r < 1e-12 * n as f64, "row {i}: residual {r:e}");
+        }
+    }
+
+    #[test]
+    fn lu_solves_with_later_row_swaps() {
+        for n in [5, 10, 20] {
+            check(n, 0.0);
+            check(n, c64::new(0.0, 0.3));
+        }
+    }
+
+    #[test]
+    fn lu_reports_a_singular_matrix() {
+        let mut a = vec![1.0, 2.0, 2.0, 4.0];
+        assert!(!lu_factor(&mut a, 2, &mut Vec::new()));
+        let mut a = vec![1.0, f64::NAN, 0.0, 1.0];
+        assert!(!lu_factor(&mut a, 2, &mut Vec::new()));
+    }
+}
