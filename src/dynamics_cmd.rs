@@ -111,8 +111,15 @@ pub fn resolve(sc: &Scenario) -> anyhow::Result<Built> {
 pub fn load_scenario(path: &Path, sets: &[String]) -> anyhow::Result<(Scenario, Value)> {
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("reading scenario {}", path.display()))?;
-    let mut v: Value = serde_json::from_str(&text)
+    let raw: Value = serde_json::from_str(&text)
         .map_err(|e| UsageError(format!("scenario {}: invalid JSON: {e}", path.display())))?;
+    // Parsed once as written (unknown fields are caught here, defaults filled in), then
+    // overridden in its resolved form: `--set` reaches every field a scenario has,
+    // including the optional ones the file leaves out (`simulation.max_step_s`), and
+    // the summary's `config` is the scenario as run.
+    let sc: Scenario = serde_json::from_value(raw)
+        .map_err(|e| UsageError(format!("scenario {}: {e}", path.display())))?;
+    let mut v = serde_json::to_value(&sc).context("serialising the scenario")?;
     for s in sets {
         let (k, raw) = s.split_once('=').ok_or_else(|| {
             UsageError(format!(

@@ -297,9 +297,41 @@ fn simulate_writes_the_time_series_summary_and_figures() {
         assert!(f.get(key).is_some(), "final lacks {key}");
     }
     assert_eq!(v["config"]["simulation"]["duration_s"], 0.3);
+    // the summary's config is the scenario as run, defaults included
+    assert_eq!(
+        v["config"]["simulation"]["max_step_s"],
+        serde_json::Value::Null
+    );
+
     let csv = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
     assert!(csv.starts_with("t_s,body_x_mm,body_y_mm,body_angle_deg,bristle_normal_n,bristle_friction_n,bristle_tip_x_mm,bristle_tip_y_mm"));
     assert_eq!(csv.lines().count(), 1 + 61);
+
+    // --set reaches an optional field the file leaves out
+    let out = foxtail(&[
+        "simulate",
+        "configs/scenarios/backward-drag-13.9.json",
+        "--out",
+        dir.to_str().unwrap(),
+        "--set",
+        "simulation.duration_s=0.05",
+        "--set",
+        "simulation.max_step_s=0.001",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v2: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(v2["config"]["simulation"]["max_step_s"], 0.001);
+    // 0.05 s in steps of at most 1 ms
+    assert!(
+        v2["report"]["steps"].as_u64().unwrap() >= 50,
+        "{}",
+        v2["report"]
+    );
 }
 
 #[test]

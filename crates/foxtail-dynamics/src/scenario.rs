@@ -809,3 +809,29 @@ impl Scenario {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The CLI applies `--set` to a scenario's serialised form and parses it again, so
+    /// every bundled scenario must come back unchanged from that round trip.
+    #[test]
+    fn every_bundled_scenario_survives_serialising() {
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../configs/scenarios");
+        let mut seen = 0;
+        for entry in std::fs::read_dir(dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.extension().and_then(|e| e.to_str()) != Some("json") {
+                continue;
+            }
+            let sc = Scenario::from_json(&std::fs::read_to_string(&path).unwrap())
+                .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            let back: Scenario =
+                serde_json::from_value(serde_json::to_value(&sc).unwrap()).unwrap();
+            assert_eq!(back, sc, "{}", path.display());
+            seen += 1;
+        }
+        assert!(seen >= 20, "only {seen} scenarios found");
+    }
+}
