@@ -211,6 +211,20 @@ pub struct Workspace {
     sin_q: Vec<f64>,
     cos_q: Vec<f64>,
     acc: Vec<[f64; 2]>,
+    // per bristle: the attachment point's offset from its segment's centre turned by
+    // 90 deg (its velocity is the segment's plus psi_dot times this)
+    perp: Vec<[f64; 2]>,
+    // per segment, in assemble: its bristles' force and torque (x, y, psi), and the
+    // sum of nm_k T_k^T T_k (symmetric 3 x 3 stored as 00, 01, 02, 11, 12, 22; T_k
+    // takes the segment's (x, y, psi) motion to bristle k's attachment point)
+    seg_f: Vec<[f64; 3]>,
+    seg_m: Vec<[f64; 6]>,
+    // per segment, in factor_solve: the sums of T_k^T C_k T_k (stored as seg_m) and of
+    // T_k^T U_k^T h_k over its bristles, and its (x, y, psi) motion from the body
+    // unknowns
+    seg_q: Vec<[f64; 6]>,
+    seg_r: Vec<[f64; 3]>,
+    seg_g: Vec<[f64; 3]>,
     schur: Vec<f64>,
     schur_piv: Vec<usize>,
     rhs_b: Vec<f64>,
@@ -226,10 +240,11 @@ pub struct Workspace {
     jpy: Vec<Vec<f64>>,
     // generalised forces on the body coordinates, split by origin: segments, joints
     // and external forces (`fb_seg`, with the segments' own mass block `mbb_seg`), and
-    // each bristle (`fb_br`); the structured Jacobian differences them separately
+    // each bristle (`fs_br`: its force and torque on its segment, (x, y, psi)); the
+    // structured Jacobian differences them separately
     fb_seg: Vec<f64>,
     mbb_seg: Vec<f64>,
-    fb_br: Vec<Vec<f64>>,
+    fs_br: Vec<[f64; 3]>,
     /// Tip forces of the last evaluation.
     pub tips: Vec<TipForces>,
 }
@@ -604,7 +619,7 @@ impl Model {
 
     /// The generalised forces `ws.f` (all coordinates) and the mass-matrix blocks
     /// (`mbb`, and per bristle `mkk` and the coupling factor `u`) at (t, q, q_dot), with the body forces also
-    /// kept by origin (`fb_seg`/`mbb_seg`, `fb_br`) for [`Model::residual_parts`].
+    /// kept by origin (`fb_seg`/`mbb_seg`, `fs_br`) for [`Model::residual_parts`].
     ///
     /// Rows of the body coordinates are formed for the free ones only (a prescribed
     /// coordinate's row is never used); their columns are all there, for M_FP qdd_P.
@@ -707,7 +722,15 @@ impl Model {
         }
         ws.jpx.resize(nbr, Vec::new());
         ws.jpy.resize(nbr, Vec::new());
-        ws.fb_br.resize(nbr, Vec::new());
+        ws.perp.resize(nbr, [0.0; 2]);
+        let nseg = self.segments.len();
+        ws.seg_f.clear();
+        ws.seg_f.resize(nseg, [0.0; 3]);
+        if positions {
+            ws.seg_m.clear();
+            ws.seg_m.resize(nseg, [0.0; 6]);
+        }
+        ws.fs_br.resize(nbr, [0.0; 3]);
         for (k, br) in self.bristles.iter().enumerate() {
             let n = br.chain.n_links;
             let l = br.chain.link_length_m;
@@ -719,6 +742,7 @@ impl Model {
             // attachment point kinematics
             let rb = p.rotate(br.anchor_m);
             let perp = [-rb[1], rb[0]];
+            ws.perp[k] = perp;
             let p0 = [p.r[0] + rb[0], p.r[1] + rb[1]];
             let (jx, jy) = (&mut ws.jpx[k], &mut ws.jpy[k]);
             jx.resize(nb, 0.0);
@@ -765,13 +789,14 @@ impl Model {
                     let d = up(j);
                     uj.copy_from_slice(&[w * d[0], w * d[1]]);
                 }
-                for &a in &self.free_body {
-                    let (jxa, jya) = (jx[a], jy[a]);
-                    let row = &mut ws.mbb[a * nb..(a + 1) * nb];
-                    for ((m, jxb), jyb) in row.iter_mut().zip(jx.iter()).zip(jy.iter()) {
-                        *m += nm * (jxa * jxb + jya * jyb);
-                    }
-                }
+                // M_bb += nm P^T P = G^T (nm T^T T) G, summed per segment (see
+                // factor_solve for T and G) and multiplied out after the loop
+                let q = &mut ws.seg_m[br.segment];
+                q[0] += nm;
+                q[2] += nm * perp[0];
+                q[3] += nm;
+                q[4] += nm * perp[1];
+                q[5] += nm * (perp[0] * perp[0] + perp[1] * perp[1]);
             }
 
             // velocity-product accelerations of link centres, and tip kinematics
@@ -828,13 +853,8 @@ impl Model {
             }
             // the same on the body coordinates through the attachment point
             let sum_acc = suffix;
-            let fb = &mut ws.fb_br[k];
-            fb.resize(nb, 0.0);
-            fb.fill(0.0);
-            for &a in &self.free_body {
-                fb[a] =
-                    jx[a] * (-m * sum_acc[0] + fe[0]) + jy[a] * (-m * sum_acc[1] - nm * g + fe[1]);
-            }
+            let fx = -m * sum_acc[0] + fe[0];
+            let fy = -m * sum_acc[1] - nm * g + fe[1];
             // springs and dampers (relative rotations)
             let psi_s = p.psi;
             let psi_dot = p.psi_dot;
@@ -845,8 +865,12 @@ impl Model {
             let torque =
                 br.chain.spring_stiffness(0) * rel + damping[0] * (thd[0] + side * psi_dot);
             fk[0] -= torque;
-            for &a in &self.free_body {
-                fb[a] -= torque * side * p.jpsi[a];
+            // the force and torque on the segment, (x, y, psi)
+            let fs = [fx, fy, perp[0] * fx + perp[1] * fy - torque * side];
+            ws.fs_br[k] = fs;
+            let sf = &mut ws.seg_f[br.segment];
+            for (s, v) in sf.iter_mut().zip(fs) {
+                *s += v;
             }
             // ... the others between neighbouring links
             let ke = br.chain.spring_stiffness(1);
@@ -855,8 +879,27 @@ impl Model {
                 fk[i] -= torque;
                 fk[i - 1] += torque;
             }
+        }
+        // the bristles' forces and masses on the body coordinates, per segment
+        for (s, p) in poses.iter().enumerate() {
+            let sf = ws.seg_f[s];
             for &a in &self.free_body {
-                f[a] += fb[a];
+                ws.f[a] += p.jx[a] * sf[0] + p.jy[a] * sf[1] + p.jpsi[a] * sf[2];
+            }
+            if positions {
+                let q = ws.seg_m[s];
+                for &a in &self.free_body {
+                    let ga = [p.jx[a], p.jy[a], p.jpsi[a]];
+                    let t = [
+                        q[0] * ga[0] + q[1] * ga[1] + q[2] * ga[2],
+                        q[1] * ga[0] + q[3] * ga[1] + q[4] * ga[2],
+                        q[2] * ga[0] + q[4] * ga[1] + q[5] * ga[2],
+                    ];
+                    let row = &mut ws.mbb[a * nb..(a + 1) * nb];
+                    for (((m, jx), jy), jpsi) in row.iter_mut().zip(&p.jx).zip(&p.jy).zip(&p.jpsi) {
+                        *m += t[0] * jx + t[1] * jy + t[2] * jpsi;
+                    }
+                }
             }
         }
         ws.poses = poses;
@@ -950,6 +993,11 @@ impl Model {
         let nbr = self.bristles.len();
         let mut cols = std::mem::take(&mut ws.lane_cols);
         cols.resize(4, Vec::new());
+        let nseg = self.segments.len();
+        ws.seg_q.clear();
+        ws.seg_q.resize(nseg, [0.0; 6]);
+        ws.seg_r.clear();
+        ws.seg_r.resize(nseg, [0.0; 3]);
         let mut k = 0;
         while ok && k < nbr {
             // up to four bristles of the same link count at a time
@@ -980,30 +1028,54 @@ impl Model {
                     wk.extend_from_slice(&r[..2]);
                     x[f0 + j] = r[2];
                 }
-                // C = U^T W; S -= P^T C P over the free body coordinates
+                // C = U^T W. S -= P^T C P and b_b -= P^T (U^T h) with P = T G: the
+                // attachment point moves as T = [[1, 0, px], [0, 1, py]] times its
+                // segment's (x, y, psi), G the segment's Jacobian over the body
+                // coordinates; T^T C T and T^T U^T h are summed per segment here and
+                // multiplied by G once per segment below
                 let uk = &ws.u[kk];
-                let mut cc = [0.0; 3];
-                for j in 0..n {
-                    cc[0] += uk[2 * j] * wk[2 * j];
-                    cc[1] += uk[2 * j] * wk[2 * j + 1];
-                    cc[2] += uk[2 * j + 1] * wk[2 * j + 1];
+                let (mut c0, mut c1, mut c2) = (0.0, 0.0, 0.0);
+                for (uj, wj) in uk.chunks_exact(2).zip(wk.chunks_exact(2)) {
+                    c0 += uj[0] * wj[0];
+                    c1 += uj[0] * wj[1];
+                    c2 += uj[1] * wj[1];
                 }
-                let (jx, jy) = (&ws.jpx[kk], &ws.jpy[kk]);
-                for (r, &a) in bfree.iter().enumerate() {
-                    let ta = [cc[0] * jx[a] + cc[1] * jy[a], cc[1] * jx[a] + cc[2] * jy[a]];
-                    for (c, &b) in bfree.iter().enumerate() {
-                        schur[r * nbf + c] -= ta[0] * jx[b] + ta[1] * jy[b];
-                    }
-                }
-                // b_b -= M_bF,k h = P^T (U^T h)
+                let [px, py] = ws.perp[kk];
+                let (cpx, cpy) = (c0 * px + c1 * py, c1 * px + c2 * py);
+                let q = &mut ws.seg_q[self.bristles[kk].segment];
+                q[0] += c0;
+                q[1] += c1;
+                q[2] += cpx;
+                q[3] += c2;
+                q[4] += cpy;
+                q[5] += px * cpx + py * cpy;
                 let (ux, uy) = coupling_dot(uk, &x[f0..f0 + n]);
-                for (r, &a) in bfree.iter().enumerate() {
-                    rhs_b[r] -= jx[a] * ux + jy[a] * uy;
-                }
+                let r = &mut ws.seg_r[self.bristles[kk].segment];
+                r[0] += ux;
+                r[1] += uy;
+                r[2] += px * ux + py * uy;
             }
             k += lanes;
         }
         ws.lane_cols = cols;
+        for ((p, q), r) in ws.poses.iter().zip(&ws.seg_q).zip(&ws.seg_r) {
+            if q.iter().chain(r).all(|v| *v == 0.0) {
+                continue; // nothing to add (no bristles on this segment)
+            }
+            for (ri, &a) in bfree.iter().enumerate() {
+                let ga = [p.jx[a], p.jy[a], p.jpsi[a]];
+                // (T^T C T) g_a
+                let t = [
+                    q[0] * ga[0] + q[1] * ga[1] + q[2] * ga[2],
+                    q[1] * ga[0] + q[3] * ga[1] + q[4] * ga[2],
+                    q[2] * ga[0] + q[4] * ga[1] + q[5] * ga[2],
+                ];
+                for (ci, &b) in bfree.iter().enumerate() {
+                    schur[ri * nbf + ci] -= t[0] * p.jx[b] + t[1] * p.jy[b] + t[2] * p.jpsi[b];
+                }
+                rhs_b[ri] -= ga[0] * r[0] + ga[1] * r[1] + ga[2] * r[2];
+            }
+        }
         ok = ok && (nbf == 0 || lu_factor(&mut schur, nbf, &mut ws.schur_piv));
         ws.schur = schur;
         if ok {
@@ -1013,16 +1085,24 @@ impl Model {
             for (r, &a) in bfree.iter().enumerate() {
                 x[self.free_of[a].unwrap()] = rhs_b[r];
             }
+            // each segment's (x, y, psi) motion G x_b, then P x_b = T (G x_b)
+            ws.seg_g.clear();
+            ws.seg_g.extend(ws.poses.iter().map(|p| {
+                let mut g = [0.0; 3];
+                for (c, &b) in bfree.iter().enumerate() {
+                    g[0] += p.jx[b] * rhs_b[c];
+                    g[1] += p.jy[b] * rhs_b[c];
+                    g[2] += p.jpsi[b] * rhs_b[c];
+                }
+                g
+            }));
             for (k, br) in self.bristles.iter().enumerate() {
                 let n = br.chain.n_links;
                 let f0 = self.free_of[br.offset].unwrap();
                 // x_k = h - W (P x_b)
-                let (jx, jy) = (&ws.jpx[k], &ws.jpy[k]);
-                let (mut sx, mut sy) = (0.0, 0.0);
-                for (c, &b) in bfree.iter().enumerate() {
-                    sx += jx[b] * rhs_b[c];
-                    sy += jy[b] * rhs_b[c];
-                }
+                let g = ws.seg_g[br.segment];
+                let [px, py] = ws.perp[k];
+                let (sx, sy) = (g[0] + px * g[2], g[1] + py * g[2]);
                 let wk = &ws.w[k];
                 for (j, x) in x[f0..f0 + n].iter_mut().enumerate() {
                     *x -= wk[2 * j] * sx + wk[2 * j + 1] * sy;
@@ -1166,11 +1246,13 @@ impl Model {
             let ay: f64 = jy.iter().zip(qb).map(|(j, q)| j * q).sum();
             let uk = &ws.u[k];
             let mkk = &ws.mkk[k];
+            let (p, fs) = (&ws.poses[br.segment], ws.fs_br[k]);
             // M_bk qdd_k = P^T (U^T qdd_k); M_kb qdd_b = U (P qdd_b) = U (ax, ay)
             let (ux, uy) = coupling_dot(uk, qk);
             let out = &mut body[(k + 1) * nb..(k + 2) * nb];
             for &a in &self.free_body {
-                out[a] = ws.fb_br[k][a] - jx[a] * (nm * ax + ux) - jy[a] * (nm * ay + uy);
+                let fb = p.jx[a] * fs[0] + p.jy[a] * fs[1] + p.jpsi[a] * fs[2];
+                out[a] = fb - jx[a] * (nm * ax + ux) - jy[a] * (nm * ay + uy);
             }
             for j in 0..n {
                 let mut r = ws.f[br.offset + j] - uk[2 * j] * ax - uk[2 * j + 1] * ay;
