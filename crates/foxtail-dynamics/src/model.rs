@@ -347,6 +347,18 @@ fn cholesky_solve_lanes<const M: usize, const L: usize>(
     }
 }
 
+/// `Q g` for a symmetric 3 x 3 `Q` stored as its upper triangle (00, 01, 02, 11, 12,
+/// 22): the per-segment sums over bristles in [`Model::assemble`] and
+/// [`Model::factor_solve`].
+#[inline]
+fn sym3_times(q: &[f64; 6], g: [f64; 3]) -> [f64; 3] {
+    [
+        q[0] * g[0] + q[1] * g[1] + q[2] * g[2],
+        q[1] * g[0] + q[3] * g[1] + q[4] * g[2],
+        q[2] * g[0] + q[4] * g[1] + q[5] * g[2],
+    ]
+}
+
 /// `U^T x` for a bristle's coupling factor `U` (row-major n x 2): the force its link
 /// accelerations (or a right-hand side) put on the attachment point.
 #[inline]
@@ -889,12 +901,7 @@ impl Model {
             if positions {
                 let q = ws.seg_m[s];
                 for &a in &self.free_body {
-                    let ga = [p.jx[a], p.jy[a], p.jpsi[a]];
-                    let t = [
-                        q[0] * ga[0] + q[1] * ga[1] + q[2] * ga[2],
-                        q[1] * ga[0] + q[3] * ga[1] + q[4] * ga[2],
-                        q[2] * ga[0] + q[4] * ga[1] + q[5] * ga[2],
-                    ];
+                    let t = sym3_times(&q, [p.jx[a], p.jy[a], p.jpsi[a]]);
                     let row = &mut ws.mbb[a * nb..(a + 1) * nb];
                     for (((m, jx), jy), jpsi) in row.iter_mut().zip(&p.jx).zip(&p.jy).zip(&p.jpsi) {
                         *m += t[0] * jx + t[1] * jy + t[2] * jpsi;
@@ -1065,11 +1072,7 @@ impl Model {
             for (ri, &a) in bfree.iter().enumerate() {
                 let ga = [p.jx[a], p.jy[a], p.jpsi[a]];
                 // (T^T C T) g_a
-                let t = [
-                    q[0] * ga[0] + q[1] * ga[1] + q[2] * ga[2],
-                    q[1] * ga[0] + q[3] * ga[1] + q[4] * ga[2],
-                    q[2] * ga[0] + q[4] * ga[1] + q[5] * ga[2],
-                ];
+                let t = sym3_times(q, ga);
                 for (ci, &b) in bfree.iter().enumerate() {
                     schur[ri * nbf + ci] -= t[0] * p.jx[b] + t[1] * p.jy[b] + t[2] * p.jpsi[b];
                 }
