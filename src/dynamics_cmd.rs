@@ -117,9 +117,13 @@ pub fn load_scenario(path: &Path, sets: &[String]) -> anyhow::Result<(Scenario, 
     // overridden in its resolved form: `--set` reaches every field a scenario has,
     // including the optional ones the file leaves out (`simulation.max_step_s`), and
     // the summary's `config` is the scenario as run.
-    let sc: Scenario = serde_json::from_value(raw)
-        .map_err(|e| UsageError(format!("scenario {}: {e}", path.display())))?;
-    let mut v = serde_json::to_value(&sc).context("serialising the scenario")?;
+    // A file that only parses with its overrides (a value of the wrong type that a
+    // `--set` replaces) is overridden as written.
+    let as_written = serde_json::from_str::<Scenario>(&text);
+    let mut v = match &as_written {
+        Ok(sc) => serde_json::to_value(sc).context("serialising the scenario")?,
+        Err(_) => raw,
+    };
     for s in sets {
         let (k, raw) = s.split_once('=').ok_or_else(|| {
             UsageError(format!(
@@ -128,8 +132,14 @@ pub fn load_scenario(path: &Path, sets: &[String]) -> anyhow::Result<(Scenario, 
         })?;
         set_path(&mut v, k.trim(), raw.trim())?;
     }
-    let sc: Scenario = serde_json::from_value(v.clone())
-        .map_err(|e| UsageError(format!("scenario {}: {e}", path.display())))?;
+    let sc: Scenario = serde_json::from_value(v.clone()).map_err(|e| {
+        // the file's own error carries its line and column
+        let cause = match &as_written {
+            Err(e0) => e0.to_string(),
+            Ok(_) => format!("{e} (after --set {})", sets.join(", --set ")),
+        };
+        UsageError(format!("scenario {}: {cause}", path.display()))
+    })?;
     Ok((sc, v))
 }
 

@@ -393,6 +393,26 @@ fn simulate_bad_input_names_the_field_and_exits_2() {
         ],
         "simulation.duration_s",
     );
+    // a wrong type from an override names the override; one in the file, its place
+    assert_usage_error(
+        &[
+            "simulate",
+            "configs/scenarios/backward-drag-13.9.json",
+            "--out",
+            d,
+            "--set",
+            "bristles.0.n_links=2.5",
+        ],
+        "--set bristles.0.n_links=2.5",
+    );
+    let text = std::fs::read_to_string("configs/scenarios/backward-drag-13.9.json")
+        .unwrap()
+        .replacen("\"n_links\": 10", "\"n_links\": 10.5", 1);
+    assert!(text.contains("10.5"), "the test file must have changed");
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("bad-type.json");
+    std::fs::write(&bad, text).unwrap();
+    assert_usage_error(&["simulate", bad.to_str().unwrap(), "--out", d], "at line");
     // the gait fields
     for (set, field) in [
         ("simulation.gait_period_s=-2", "simulation.gait_period_s"),

@@ -14,8 +14,9 @@
 //! its own links and the free body coordinates. So `E x2 = r2 + A r1 / lambda` is
 //! solved as `G x2 = lambda M r2 + R_q r1`, with `G` eliminated bristle by bristle (a
 //! small pivoted LU of each `G_kk`, then the body's Schur complement
-//! `S = G_bb - sum_k G_bk G_kk^-1 G_kb`, also pivoted). This is the same matrix as the
-//! dense reduced form, only factorised in another order: for the 16-bristle x
+//! `S = G_bb - sum_k G_bk G_kk^-1 G_kb`, also pivoted). `G` is `lambda M` times the
+//! dense reduced form's matrix, so the solution is the same up to round-off (the
+//! scaling and the pivot order differ). For the 16-bristle x
 //! 5-link robot (83 free coordinates, 3 of them the body's) it is about 25 000 flops
 //! for both factorisations instead of about 1.9 million for faer's dense LU of the
 //! `83 x 83` real and complex matrices, and it needs no `M^-1` column solves in the
@@ -32,12 +33,15 @@
 //! round-off in the dense form, which the drags' erratic step counts had shown before.
 //!
 //! Pivoting is partial within each bristle block and within the Schur complement; the
-//! elimination order (bristles first, the body last) is fixed. Each `G_kk` is
-//! `lambda^2 M_kk + K_kk - lambda R_v,kk` with `M_kk` positive definite and the root
-//! spring making the link stiffness `K_kk = -R_q,kk` regular, and `Re lambda > 0`, so
-//! the blocks do not become singular where the whole matrix is regular; a zero or
-//! non-finite pivot is reported as a singular matrix, and the integrator then halves
-//! the step as it does for the dense factorisation.
+//! elimination order (bristles first, the body last) is fixed. That order can fail
+//! where a dense LU would not: `G_kk = lambda^2 M_kk - lambda R_v,kk - R_q,kk` is
+//! singular when `lambda` is an eigenvalue of bristle `k` with its segment held, which
+//! nothing rules out (Radau's complex `lambda` has `Re lambda^2 < 0`, and friction makes
+//! `R_q,kk` unsymmetric). For small steps `lambda^2 M_kk` dominates and for long ones
+//! the root spring's stiffness does, so it is not expected in practice, and it is not
+//! silent: a zero or non-finite pivot is reported as a singular matrix, and the
+//! integrator halves the step as it does for the dense factorisation (five in a row end
+//! the run with an error).
 
 use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub, SubAssign};
 
