@@ -111,18 +111,23 @@ pub fn resolve(sc: &Scenario) -> anyhow::Result<Built> {
 pub fn load_scenario(path: &Path, sets: &[String]) -> anyhow::Result<(Scenario, Value)> {
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("reading scenario {}", path.display()))?;
-    let raw: Value = serde_json::from_str(&text)
-        .map_err(|e| UsageError(format!("scenario {}: invalid JSON: {e}", path.display())))?;
     // Parsed once as written (unknown fields are caught here, defaults filled in), then
     // overridden in its resolved form: `--set` reaches every field a scenario has,
     // including the optional ones the file leaves out (`simulation.max_step_s`), and
     // the summary's `config` is the scenario as run.
-    // A file that only parses with its overrides (a value of the wrong type that a
-    // `--set` replaces) is overridden as written.
-    let as_written = serde_json::from_str::<Scenario>(&text);
+    let as_written = match serde_json::from_str::<Scenario>(&text) {
+        Ok(sc) if sets.is_empty() => {
+            let v = serde_json::to_value(&sc).context("serialising the scenario")?;
+            return Ok((sc, v));
+        }
+        parsed => parsed,
+    };
     let mut v = match &as_written {
         Ok(sc) => serde_json::to_value(sc).context("serialising the scenario")?,
-        Err(_) => raw,
+        // a file that only parses with its overrides (a value of the wrong type that a
+        // `--set` replaces) is overridden as written
+        Err(_) => serde_json::from_str(&text)
+            .map_err(|e| UsageError(format!("scenario {}: invalid JSON: {e}", path.display())))?,
     };
     for s in sets {
         let (k, raw) = s.split_once('=').ok_or_else(|| {

@@ -18,6 +18,27 @@ fn tempdir(name: &str) -> PathBuf {
     d
 }
 
+/// `foxtail simulate` on the 13.9 mm drag into `dir` with `--set` overrides; asserts
+/// success and returns its summary.json.
+fn simulate_drag(dir: &std::path::Path, sets: &[&str]) -> serde_json::Value {
+    let mut args = vec![
+        "simulate",
+        "configs/scenarios/backward-drag-13.9.json",
+        "--out",
+        dir.to_str().unwrap(),
+    ];
+    for s in sets {
+        args.extend(["--set", s]);
+    }
+    let out = foxtail(&args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap()
+}
+
 fn json(out: &Output) -> serde_json::Value {
     assert!(
         out.status.success(),
@@ -248,19 +269,7 @@ fn bad_input_names_the_field_and_exits_2() {
 #[test]
 fn simulate_writes_the_time_series_summary_and_figures() {
     let dir = tempdir("sim");
-    let out = foxtail(&[
-        "simulate",
-        "configs/scenarios/backward-drag-13.9.json",
-        "--out",
-        dir.to_str().unwrap(),
-        "--set",
-        "simulation.duration_s=0.3",
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let v = simulate_drag(&dir, &["simulation.duration_s=0.3"]);
     for f in [
         "timeseries.csv",
         "summary.json",
@@ -277,8 +286,6 @@ fn simulate_writes_the_time_series_summary_and_figures() {
             "{f}"
         );
     }
-    let v: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
     // the body is dragged backward at 2 mm/s for 0.3 s
     let dx = v["net_displacement_m"]["body"].as_f64().unwrap();
     assert!((dx + 0.6e-3).abs() < 1e-9, "{dx}");
@@ -308,23 +315,10 @@ fn simulate_writes_the_time_series_summary_and_figures() {
     assert_eq!(csv.lines().count(), 1 + 61);
 
     // --set reaches an optional field the file leaves out
-    let out = foxtail(&[
-        "simulate",
-        "configs/scenarios/backward-drag-13.9.json",
-        "--out",
-        dir.to_str().unwrap(),
-        "--set",
-        "simulation.duration_s=0.05",
-        "--set",
-        "simulation.max_step_s=0.001",
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    let v2 = simulate_drag(
+        &dir,
+        &["simulation.duration_s=0.05", "simulation.max_step_s=0.001"],
     );
-    let v2: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
     assert_eq!(v2["config"]["simulation"]["max_step_s"], 0.001);
     // 0.05 s in steps of at most 1 ms
     assert!(

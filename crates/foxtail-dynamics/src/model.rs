@@ -249,26 +249,6 @@ pub struct Workspace {
     pub tips: Vec<TipForces>,
 }
 
-/// Solve L L^T x = b in place with a factor of [`cholesky_in_place_lanes`].
-fn cholesky_solve(l: &[f64], n: usize, b: &mut [f64]) {
-    let b = &mut b[..n];
-    for i in 0..n {
-        let row = &l[i * n..i * n + i + 1];
-        let mut s = b[i];
-        for k in 0..i {
-            s -= row[k] * b[k];
-        }
-        b[i] = s * row[i];
-    }
-    for i in (0..n).rev() {
-        let mut s = b[i];
-        for k in (i + 1)..n {
-            s -= l[k * n + i] * b[k];
-        }
-        b[i] = s * l[i * n + i];
-    }
-}
-
 /// Cholesky factors L (lower triangle, row-major) of `L` matrices of the same size,
 /// in place, with the *reciprocals* of their diagonals on the diagonal so that the
 /// solves multiply instead of divide (the bristle blocks are 5 x 5 to 20 x 20, solved
@@ -304,10 +284,11 @@ fn cholesky_in_place_lanes<const L: usize>(a: &mut [&mut [f64]; L], n: usize) ->
     true
 }
 
-/// [`cholesky_solve`] of `L` systems at once, factor `l[i]` on right-hand sides
-/// `b[i]`, each with `M` columns stored interleaved (`b[i][M j + c]`, row-major
-/// n x M): every column gets the same operations in the same order as alone, and
-/// the dependency chains overlap.
+/// Solve `L L^T x = b` in place with factors of [`cholesky_in_place_lanes`], for `L`
+/// systems at once, factor `l[i]` on right-hand sides `b[i]`, each with `M` columns
+/// stored interleaved (`b[i][M j + c]`, row-major n x M): every column gets the same
+/// operations in the same order as alone, and the dependency chains overlap
+/// (`L = M = 1` is the plain solve).
 fn cholesky_solve_lanes<const M: usize, const L: usize>(
     l: &[&[f64]; L],
     n: usize,
@@ -1066,9 +1047,6 @@ impl Model {
         }
         ws.lane_cols = cols;
         for ((p, q), r) in ws.poses.iter().zip(&ws.seg_q).zip(&ws.seg_r) {
-            if q.iter().chain(r).all(|v| *v == 0.0) {
-                continue; // nothing to add (no bristles on this segment)
-            }
             for (ri, &a) in bfree.iter().enumerate() {
                 let ga = [p.jx[a], p.jy[a], p.jpsi[a]];
                 // (T^T C T) g_a
@@ -1156,7 +1134,7 @@ impl Model {
                 let f0 = self.free_of[self.bristles[k].offset].unwrap();
                 // h = D^-1 b_k in place, then b_b -= M_bF,k h = P^T (U^T h)
                 let h = &mut col[f0..f0 + n];
-                cholesky_solve(&ws.mkk[k], n, h);
+                cholesky_solve_lanes::<1, 1>(&[&ws.mkk[k]], n, &mut [&mut *h]);
                 let (ux, uy) = coupling_dot(&ws.u[k], h);
                 let (jx, jy) = (&ws.jpx[k], &ws.jpy[k]);
                 for (r, &a) in bfree.iter().enumerate() {
@@ -1381,13 +1359,4 @@ impl Model {
         self.segment_poses(&q, &qd, &mut poses);
         (q, qd, poses)
     }
-}
-
-/// Dense solve used outside the hot loop (eigen-analysis helpers).
-pub fn dense_solve(a: &mut [f64], n: usize, b: &mut [f64], piv: &mut Vec<usize>) -> bool {
-    if !lu_factor(a, n, piv) {
-        return false;
-    }
-    lu_solve_factored(a, n, piv, b);
-    true
 }

@@ -503,6 +503,8 @@ struct Linear {
     n: usize,
     /// `Some(m)` for the reduced second-order form.
     half: Option<usize>,
+    /// The system factorises and solves (see [`OdeSystem::solves_iteration_matrices`]).
+    own: bool,
     /// The block `A = df_v/dq` (row-major `m x m`) kept for the right-hand sides.
     a_blk: Vec<f64>,
     fac1: f64,
@@ -522,40 +524,86 @@ struct Linear {
 }
 
 impl Linear {
-    fn new(n_states: usize, half: Option<usize>) -> Self {
+    /// With `own` (the system solves its own iteration matrices) the dense buffers are
+    /// left empty and the `*_by` methods hand every call to the system.
+    fn new(n_states: usize, half: Option<usize>, own: bool) -> Self {
         let n = half.unwrap_or(n_states);
+        let dense = if own { 0 } else { n };
         Self {
             n,
             half,
+            own,
             a_blk: if half.is_some() {
-                vec![0.0; n * n]
+                vec![0.0; dense * dense]
             } else {
                 Vec::new()
             },
             fac1: 0.0,
             lam: c64::new(0.0, 0.0),
-            rbuf: vec![0.0; n],
-            e1: Mat::zeros(n, n),
-            p1: vec![0; n],
-            p1_inv: vec![0; n],
-            e2: Mat::zeros(n, n),
-            p2: vec![0; n],
-            p2_inv: vec![0; n],
+            rbuf: vec![0.0; dense],
+            e1: Mat::zeros(dense, dense),
+            p1: vec![0; dense],
+            p1_inv: vec![0; dense],
+            e2: Mat::zeros(dense, dense),
+            p2: vec![0; dense],
+            p2_inv: vec![0; dense],
             factor_mem1: MemBuffer::new(factor::lu_in_place_scratch::<usize, f64>(
-                n,
-                n,
+                dense,
+                dense,
                 Par::Seq,
                 Default::default(),
             )),
             factor_mem2: MemBuffer::new(factor::lu_in_place_scratch::<usize, c64>(
-                n,
-                n,
+                dense,
+                dense,
                 Par::Seq,
                 Default::default(),
             )),
-            solve_mem1: MemBuffer::new(solve::solve_in_place_scratch::<usize, f64>(n, 1, Par::Seq)),
-            solve_mem2: MemBuffer::new(solve::solve_in_place_scratch::<usize, c64>(n, 1, Par::Seq)),
-            cbuf: vec![c64::new(0.0, 0.0); n],
+            solve_mem1: MemBuffer::new(solve::solve_in_place_scratch::<usize, f64>(
+                dense,
+                1,
+                Par::Seq,
+            )),
+            solve_mem2: MemBuffer::new(solve::solve_in_place_scratch::<usize, c64>(
+                dense,
+                1,
+                Par::Seq,
+            )),
+            cbuf: vec![c64::new(0.0, 0.0); dense],
+        }
+    }
+
+    /// [`Linear::decompose`], or the system's own when it solves its iteration matrices.
+    fn decompose_by<S: OdeSystem>(
+        &mut self,
+        sys: &mut S,
+        jac: &[f64],
+        fac1: f64,
+        alphn: f64,
+        betan: f64,
+    ) -> bool {
+        if self.own {
+            sys.decompose(fac1, c64::new(alphn, betan))
+        } else {
+            self.decompose(jac, fac1, alphn, betan)
+        }
+    }
+
+    /// [`Linear::solve_real`], or the system's own.
+    fn solve_real_by<S: OdeSystem>(&mut self, sys: &mut S, x: &mut [f64]) {
+        if self.own {
+            sys.solve_real(x);
+        } else {
+            self.solve_real(x);
+        }
+    }
+
+    /// [`Linear::solve_complex`], or the system's own.
+    fn solve_complex_by<S: OdeSystem>(&mut self, sys: &mut S, re: &mut [f64], im: &mut [f64]) {
+        if self.own {
+            sys.solve_complex(re, im);
+        } else {
+            self.solve_complex(re, im);
         }
     }
 
@@ -783,7 +831,7 @@ fn error_norm(v: &[f64], scal: &[f64]) -> f64 {
 }
 
 impl Work {
-    fn new(n: usize, half: Option<usize>, settings: &RadauSettings) -> Self {
+    fn new(n: usize, half: Option<usize>, own: bool, settings: &RadauSettings) -> Self {
         // RADAU5's tolerance transformation (global error ~ rtol).
         let rtol = 0.1 * settings.rtol.powf(2.0 / 3.0);
         let ratio = rtol / settings.rtol;
@@ -817,7 +865,7 @@ impl Work {
             ftmp: v(),
             ysample: v(),
             jac: vec![0.0; n * n],
-            lin: Linear::new(n, half),
+            lin: Linear::new(n, half, own),
         }
     }
 
@@ -838,7 +886,7 @@ impl Work {
         let n = self.n;
         stats.jacobian_evals += 1;
         let analytic = sys.jacobian(t, y, &mut self.jac);
-        if !analytic && sys.solves_iteration_matrices() {
+        if !analytic && self.lin.own {
             return Err(IntegrationError::InvalidSetting {
                 field: "jacobian",
                 reason: "a system that solves its own iteration matrices must evaluate its \
@@ -1033,8 +1081,7 @@ pub fn integrate<S: OdeSystem>(
 
     let k = Coeffs::new();
     let half = sys.second_order_half();
-    let own = sys.solves_iteration_matrices();
-    let mut w = Work::new(n, half, settings);
+    let mut w = Work::new(n, half, sys.solves_iteration_matrices(), settings);
     let mut stats = IntegrationStats::default();
     let mut t = t0;
     let mut y = y0.to_vec();
@@ -1140,12 +1187,7 @@ pub fn integrate<S: OdeSystem>(
             alphn = k.alph / h;
             betan = k.beta / h;
             stats.lu_factorizations += 1;
-            let regular = if own {
-                sys.decompose(fac1, c64::new(alphn, betan))
-            } else {
-                w.lin.decompose(&w.jac, fac1, alphn, betan)
-            };
-            if !regular {
+            if !w.lin.decompose_by(sys, &w.jac, fac1, alphn, betan) {
                 nsing += 1;
                 if nsing >= 5 {
                     fail!(IntegrationError::SingularMatrix { t });
@@ -1229,13 +1271,8 @@ pub fn integrate<S: OdeSystem>(
                 w.z2[i] = TI21 * a1 + TI22 * a2 + TI23 * a3 + s2 * alphn - s3 * betan;
                 w.z3[i] = TI31 * a1 + TI32 * a2 + TI33 * a3 + s3 * alphn + s2 * betan;
             }
-            if own {
-                sys.solve_real(&mut w.z1);
-                sys.solve_complex(&mut w.z2, &mut w.z3);
-            } else {
-                w.lin.solve_real(&mut w.z1);
-                w.lin.solve_complex(&mut w.z2, &mut w.z3);
-            }
+            w.lin.solve_real_by(sys, &mut w.z1);
+            w.lin.solve_complex_by(sys, &mut w.z2, &mut w.z3);
             newt += 1;
             stats.newton_iterations += 1;
             let mut sum = 0.0;
@@ -1313,11 +1350,7 @@ pub fn integrate<S: OdeSystem>(
             w.f2[i] = e;
             w.ftmp[i] = e + w.fx[i];
         }
-        if own {
-            sys.solve_real(&mut w.ftmp);
-        } else {
-            w.lin.solve_real(&mut w.ftmp);
-        }
+        w.lin.solve_real_by(sys, &mut w.ftmp);
         let mut err = error_norm(&w.ftmp, &w.scal);
         if err >= 1.0 && (first || reject) {
             for i in 0..n {
@@ -1328,11 +1361,7 @@ pub fn integrate<S: OdeSystem>(
             for i in 0..n {
                 w.ftmp[i] = w.f1[i] + w.f2[i];
             }
-            if own {
-                sys.solve_real(&mut w.ftmp);
-            } else {
-                w.lin.solve_real(&mut w.ftmp);
-            }
+            w.lin.solve_real_by(sys, &mut w.ftmp);
             err = error_norm(&w.ftmp, &w.scal);
         }
 
@@ -1779,8 +1808,8 @@ mod tests {
             }
         }
         let (fac1, alphn, betan) = (2e3, 1.5e3, 9e2);
-        let mut full = Linear::new(n, None);
-        let mut red = Linear::new(n, Some(m));
+        let mut full = Linear::new(n, None, false);
+        let mut red = Linear::new(n, Some(m), false);
         assert!(full.decompose(&jac, fac1, alphn, betan));
         assert!(red.decompose(&jac, fac1, alphn, betan));
         let b: Vec<f64> = (0..n).map(|i| (i as f64 * 0.7).sin()).collect();
