@@ -5,6 +5,7 @@ use std::path::Path;
 
 use anyhow::Context;
 use foxtail_model::config::BristleSetupConfig;
+use foxtail_model::overrides;
 use foxtail_model::TABLE1_JSON;
 use foxtail_statics::{Ground, StaticsSettings};
 use serde::Deserialize;
@@ -82,24 +83,24 @@ pub fn load(path: Option<&Path>, sets: &[String]) -> anyhow::Result<Loaded> {
         .unwrap_or_else(|| "bundled table1.json".into());
     let mut root: Value = serde_json::from_str(&text)
         .map_err(|e| UsageError(format!("config {name}: invalid JSON: {e}")))?;
-    for s in sets {
-        let (key, raw) = s.split_once('=').ok_or_else(|| {
-            UsageError(format!(
-                "--set `{s}`: expected key=value, e.g. --set mu_k=0.3"
-            ))
-        })?;
-        let (section, leaf) = resolve_key(&root, key.trim())?;
-        let value: Value = serde_json::from_str(raw.trim())
-            .unwrap_or_else(|_| Value::String(raw.trim().to_string()));
+    if !sets.is_empty() {
         let obj = root
             .as_object_mut()
             .ok_or_else(|| UsageError(format!("config {name}: top level must be a JSON object")))?;
-        let sec = obj
-            .entry(section)
+        // the statics section's fields are all optional: `--set` may add them
+        obj.entry("statics")
             .or_insert_with(|| Value::Object(Default::default()));
-        sec.as_object_mut()
-            .ok_or_else(|| UsageError(format!("config {name}: section must be a JSON object")))?
-            .insert(leaf, value);
+    }
+    for s in sets {
+        let (key, raw) = overrides::parse_assignment(s).map_err(|e| UsageError(e.to_string()))?;
+        let (section, leaf) = resolve_key(&root, key)?;
+        overrides::set_path(
+            &mut root,
+            &format!("{section}.{leaf}"),
+            overrides::parse_value(raw),
+            &["statics"],
+        )
+        .map_err(|e| UsageError(e.to_string()))?;
     }
     // the values checked below may have come from the overrides: say so
     let name = if sets.is_empty() {

@@ -4,13 +4,10 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use anyhow::Context;
 use foxtail_dynamics::profile::Profile;
 use foxtail_dynamics::scenario::{AngularDof, Built, JointMotion, LinearDof, Scenario};
-use foxtail_dynamics::sim::{initial_state, mean_speed_m_s, simulate, travel_per_cycle_m, Run};
-use foxtail_model::BristleSetup;
-use foxtail_statics::force_ratio::neutral_equilibrium;
-use foxtail_statics::{reference_height_m, Ground, NewtonWorkspace, StaticsSettings};
+use foxtail_dynamics::sim::{mean_speed_m_s, simulate, travel_per_cycle_m, Run};
+use foxtail_scenario::Resolved;
 use indicatif::{ProgressBar, ProgressStyle};
 use plotters::style::RGBColor;
 use serde_json::{json, Value};
@@ -20,132 +17,27 @@ use crate::output::{write_atomic, write_figure, write_json};
 use crate::plot::{self, series_color, Series};
 use crate::UsageError;
 
-/// Set a dotted path (`root.y.prescribed_mm.constant`, `bristles.0.length_mm`) in a
-/// JSON value; the path must exist, so typos are caught.
-fn set_path(root: &mut Value, key: &str, raw: &str) -> Result<(), UsageError> {
-    let value: Value = serde_json::from_str(raw).unwrap_or_else(|_| Value::String(raw.to_string()));
-    let mut cur = root;
-    let parts: Vec<&str> = key.split('.').collect();
-    for (i, p) in parts.iter().enumerate() {
-        let last = i + 1 == parts.len();
-        let next = match cur {
-            Value::Object(o) => {
-                if !o.contains_key(*p) {
-                    let keys: Vec<&String> = o.keys().collect();
-                    return Err(UsageError(format!(
-                        "--set {key}: no field `{p}` here (fields: {})",
-                        keys.iter()
-                            .map(|k| k.as_str())
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    )));
-                }
-                o.get_mut(*p).unwrap()
-            }
-            Value::Array(a) => {
-                let idx: usize = p
-                    .parse()
-                    .map_err(|_| UsageError(format!("--set {key}: `{p}` must be an index")))?;
-                let len = a.len();
-                a.get_mut(idx).ok_or_else(|| {
-                    UsageError(format!(
-                        "--set {key}: index {idx} out of range (length {len})"
-                    ))
-                })?
-            }
-            _ => {
-                return Err(UsageError(format!(
-                    "--set {key}: `{p}` is inside a plain value"
-                )))
-            }
-        };
-        if last {
-            *next = value;
-            return Ok(());
-        }
-        cur = next;
-    }
-    Ok(())
-}
-
-/// The statics setup of bristle `b` (for static initial states).
-fn setup_of(sc: &Scenario, b: usize) -> anyhow::Result<BristleSetup> {
-    sc.bristle_setup_config(b)
-        .resolve()
-        .map_err(|e| UsageError(format!("bristles[{b}]: {e}")).into())
-}
-
-/// Build the model, resolving `hold_at_reference` and `static_neutral` with the
-/// statics crate: each `static_neutral` bristle starts in the neutral equilibrium of
-/// one bristle whose root is as far from its wall as this one's is at t = 0 (the
-/// rest shape if the straight bristle does not reach the wall).
-pub fn resolve(sc: &Scenario) -> anyhow::Result<Built> {
-    let st = StaticsSettings::default();
-    let mut ws = NewtonWorkspace::default();
-    let anchor_y = |b: usize| sc.bristles[b].anchor_mm[1] * 1e-3;
-    let hold = match &sc.root.y {
-        LinearDof::HoldAtReference { fy_n } => {
-            if *fy_n >= 0.0 {
-                return Err(UsageError(format!(
-                    "root.y.hold_at_reference.fy_n = {fy_n}: must be negative (pressing down)"
-                ))
-                .into());
-            }
-            let s = setup_of(sc, 0)?;
-            let h = reference_height_m(&s, Ground::Penalty, -fy_n, &st, &mut ws)
-                .map_err(|e| UsageError(format!("root.y.hold_at_reference: {e}")))?;
-            Some(h - anchor_y(0))
-        }
-        _ => None,
-    };
-    let mut built = sc.build(hold).map_err(|e| UsageError(e.to_string()))?;
-    sc.apply_static_neutral(&mut built, |setup, gap_m| {
-        neutral_equilibrium(setup, Ground::Penalty, gap_m, None, &st, &mut ws)
-            .map(|eq| eq.angles_rad)
-    })
-    .map_err(|e| UsageError(e.to_string()))?;
-    Ok(built)
-}
-
-/// Load a scenario file with `--set` overrides.
+/// Load a scenario file with `--set` overrides (`foxtail-scenario`); bad input
+/// becomes a [`UsageError`] (exit 2).
 pub fn load_scenario(path: &Path, sets: &[String]) -> anyhow::Result<(Scenario, Value)> {
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("reading scenario {}", path.display()))?;
-    // Parsed once as written (unknown fields are caught here, defaults filled in), then
-    // overridden in its resolved form: `--set` reaches every field a scenario has,
-    // including the optional ones the file leaves out (`simulation.max_step_s`), and
-    // the summary's `config` is the scenario as run.
-    let as_written = match serde_json::from_str::<Scenario>(&text) {
-        Ok(sc) if sets.is_empty() => {
-            let v = serde_json::to_value(&sc).context("serialising the scenario")?;
-            return Ok((sc, v));
-        }
-        parsed => parsed,
-    };
-    let mut v = match &as_written {
-        Ok(sc) => serde_json::to_value(sc).context("serialising the scenario")?,
-        // a file that only parses with its overrides (a value of the wrong type that a
-        // `--set` replaces) is overridden as written
-        Err(_) => serde_json::from_str(&text)
-            .map_err(|e| UsageError(format!("scenario {}: invalid JSON: {e}", path.display())))?,
-    };
-    for s in sets {
-        let (k, raw) = s.split_once('=').ok_or_else(|| {
-            UsageError(format!(
-                "--set `{s}`: expected key=value, e.g. --set simulation.rtol=1e-6"
-            ))
-        })?;
-        set_path(&mut v, k.trim(), raw.trim())?;
+    let loaded = foxtail_scenario::load_file(path, sets).map_err(scenario_error)?;
+    Ok((loaded.scenario, loaded.json))
+}
+
+/// Build the model and its initial state, resolving `hold_at_reference` and
+/// `static_neutral` with the statics crate (`foxtail-scenario`).
+pub fn resolve(sc: &Scenario) -> anyhow::Result<Resolved> {
+    foxtail_scenario::resolve(sc).map_err(scenario_error)
+}
+
+/// A scenario error as the CLI reports it: the user's bad input exits 2, a solver
+/// that failed on valid input exits 1.
+pub fn scenario_error(e: foxtail_scenario::ScenarioError) -> anyhow::Error {
+    if e.is_bad_input() {
+        UsageError(e.to_string()).into()
+    } else {
+        anyhow::anyhow!("solver failure (the input is valid): {e}")
     }
-    let sc: Scenario = serde_json::from_value(v.clone()).map_err(|e| {
-        // the file's own error carries its line and column
-        let cause = match &as_written {
-            Err(e0) => e0.to_string(),
-            Ok(_) => format!("{e} (after --set {})", sets.join(", --set ")),
-        };
-        UsageError(format!("scenario {}: {cause}", path.display()))
-    })?;
-    Ok((sc, v))
 }
 
 fn write_outputs(
@@ -565,8 +457,7 @@ fn run_states(run: &Run, idx: usize) -> Option<&[f64]> {
 /// `foxtail simulate`.
 pub fn simulate_cmd(file: &Path, out: &Path, sets: &[String]) -> anyhow::Result<()> {
     let (sc, resolved) = load_scenario(file, sets)?;
-    let built = resolve(&sc)?;
-    let y0 = initial_state(&built.model, &built.q0);
+    let Resolved { built, y0, .. } = resolve(&sc)?;
     let total = sc.simulation.duration_s;
     let bar = ProgressBar::new(1000);
     bar.set_style(
@@ -638,8 +529,7 @@ fn sweep_one(file: &Path, sets: &[String], label: String, value: Option<f64>) ->
     };
     let res = (|| -> anyhow::Result<()> {
         let (sc, _) = load_scenario(file, sets)?;
-        let built = resolve(&sc)?;
-        let y0 = initial_state(&built.model, &built.q0);
+        let Resolved { built, y0, .. } = resolve(&sc)?;
         let run = simulate(&built.model, &y0, &sc.simulation, |_| {});
         if let (Some(a), Some(b)) = (run.samples.first(), run.samples.last()) {
             out.net_displacement_m = Some(b.segments[0][0] - a.segments[0][0]);

@@ -398,7 +398,7 @@ pub struct Built {
     pub q0: Vec<f64>,
     /// Bristle names.
     pub bristle_names: Vec<String>,
-    /// Bristles whose initial shape is "static_neutral" (the caller fills them in).
+    /// Bristles whose initial shape is "static_neutral" (filled in by `foxtail-scenario`).
     pub needs_static_neutral: Vec<usize>,
 }
 
@@ -486,33 +486,6 @@ impl Scenario {
             });
         }
         Ok(out)
-    }
-
-    /// Fill in every `static_neutral` start of a built model: `neutral(setup, gap_m)`
-    /// returns the link angles of the single-bristle neutral equilibrium (the statics
-    /// crate's job, passed in so this crate does not depend on it). Bristles that do
-    /// not reach their wall keep the rest shape.
-    pub fn apply_static_neutral<E: std::fmt::Display>(
-        &self,
-        built: &mut Built,
-        mut neutral: impl FnMut(&foxtail_model::BristleSetup, f64) -> Result<Vec<f64>, E>,
-    ) -> Result<(), DynamicsError> {
-        for r in self.static_neutral_requests(built)? {
-            let field = format!("bristles[{}].initial", r.bristle);
-            let Some(gap_m) = r.gap_m else { continue };
-            let setup = r
-                .setup
-                .resolve()
-                .map_err(|e| bad(field.clone(), format!("static_neutral: {e}")))?;
-            let angles = neutral(&setup, gap_m)
-                .map_err(|e| bad(field.clone(), format!("static_neutral: {e}")))?;
-            let br = &built.model.bristles[r.bristle];
-            if angles.len() != br.chain.n_links {
-                return Err(bad(field, "static_neutral: wrong number of link angles"));
-            }
-            built.q0[br.offset..br.offset + angles.len()].copy_from_slice(&angles);
-        }
-        Ok(())
     }
 
     /// Validate and build the model. `y_hold_m` supplies the height for a

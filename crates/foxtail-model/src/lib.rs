@@ -11,6 +11,7 @@
 //! - [`contact`]: the Kelvin-Voigt normal force (eq. 1) and regularised Coulomb
 //!   friction (eq. 2) as pure functions with their derivatives.
 //! - [`config`]: the JSON description of a bristle setup, validated at load.
+//! - [`overrides`]: the `--set key=value` engine every config and scenario uses.
 //! - [`trig`]: the sine-cosine pair of the solvers' inner loops.
 //!
 //! Frames and signs follow `MODEL.md`: x forward, y up, link angles measured from
@@ -21,6 +22,7 @@ pub mod config;
 pub mod contact;
 pub mod error;
 pub mod material;
+pub mod overrides;
 pub mod trig;
 
 pub use bristle::{BristleGeometry, LinkageSpring};

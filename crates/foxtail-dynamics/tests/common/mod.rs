@@ -1,17 +1,18 @@
-//! Shared helpers: load a bundled scenario and resolve its static initial state.
+//! Shared helpers: load a bundled scenario and resolve its static initial state with
+//! `foxtail-scenario` (the code the CLI runs).
 #![allow(dead_code)]
 
-use foxtail_dynamics::scenario::{Built, LinearDof, Scenario};
-use foxtail_dynamics::sim::initial_state;
+use foxtail_dynamics::scenario::{Built, Scenario};
 use foxtail_model::BristleSetup;
-use foxtail_statics::{reference_height_m, Ground, NewtonWorkspace, StaticsSettings};
 
 pub fn load(name: &str) -> Scenario {
     let path = format!(
         "{}/../../configs/scenarios/{name}",
         env!("CARGO_MANIFEST_DIR")
     );
-    Scenario::from_json(&std::fs::read_to_string(path).unwrap()).unwrap()
+    foxtail_scenario::load_file(std::path::Path::new(&path), &[])
+        .unwrap()
+        .scenario
 }
 
 /// The statics setup of bristle `b` of a scenario.
@@ -19,34 +20,13 @@ pub fn setup_of(sc: &Scenario, b: usize) -> BristleSetup {
     sc.bristle_setup_config(b).resolve().unwrap()
 }
 
-/// Build a scenario, resolving `hold_at_reference` (from bristle 0) and every
-/// `static_neutral` bristle (as the CLI does).
+/// Build a scenario, resolving `hold_at_reference` and every `static_neutral`
+/// bristle; returns the model, the initial state, bristle 0's statics setup and the
+/// body's initial height (its root height under `hold_at_reference`).
 pub fn prepare(sc: &Scenario) -> (Built, Vec<f64>, BristleSetup, f64) {
-    let setup = setup_of(sc, 0);
-    let st = StaticsSettings::default();
-    let mut ws = NewtonWorkspace::default();
-    let hold = match &sc.root.y {
-        LinearDof::HoldAtReference { fy_n } => {
-            Some(reference_height_m(&setup, Ground::Penalty, -fy_n, &st, &mut ws).unwrap())
-        }
-        _ => None,
-    };
-    let mut built = sc.build(hold).unwrap();
-    let h = built.q0[1];
-    sc.apply_static_neutral(&mut built, |s, gap_m| {
-        foxtail_statics::force_ratio::neutral_equilibrium(
-            s,
-            Ground::Penalty,
-            gap_m,
-            None,
-            &st,
-            &mut ws,
-        )
-        .map(|eq| eq.angles_rad)
-    })
-    .unwrap();
-    let y0 = initial_state(&built.model, &built.q0);
-    (built, y0, setup, h)
+    let r = foxtail_scenario::resolve(sc).unwrap();
+    let h = r.reference_root_height_m.unwrap_or(r.built.q0[1]);
+    (r.built, r.y0, setup_of(sc, 0), h)
 }
 
 /// A scenario from a JSON value (tests build small ones inline).

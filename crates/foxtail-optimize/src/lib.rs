@@ -1,0 +1,3 @@
+//! Design optimisation of foxtail bristle sets.
+
+pub mod print;
