@@ -6,8 +6,10 @@
 mod animation;
 mod config;
 mod dynamics_cmd;
+mod optimize_cmd;
 mod output;
 mod plot;
+mod robot_figure;
 mod statics_cmd;
 
 use std::path::PathBuf;
@@ -135,6 +137,40 @@ enum Command {
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
     },
+    /// Design a bristle set: search bristle lengths and angles for the most forward
+    /// travel per cycle, re-check the winner, export it (scenario, table, figures,
+    /// OpenSCAD and STL). CONFIG defaults to configs/optimize/default.json.
+    Optimize {
+        /// Optimisation config (configs/optimize/*.json).
+        config: Option<PathBuf>,
+        /// Output folder (checkpoints go to DIR/checkpoint).
+        #[arg(long, value_name = "DIR", default_value = "results/optimize-default")]
+        out: PathBuf,
+        /// Continue an interrupted run in DIR from its last checkpoint.
+        #[arg(long)]
+        resume: bool,
+        /// Budget in design evaluations (baselines, swarm and polish together).
+        #[arg(long, value_name = "N")]
+        budget_evals: Option<usize>,
+        /// Wall-time budget, s (checked between iterations).
+        #[arg(long, value_name = "S")]
+        budget_s: Option<f64>,
+        /// Seed of the swarm.
+        #[arg(long, value_name = "K")]
+        seed: Option<u64>,
+        /// Override a config field, e.g. --set search.population=8 (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+    },
+    /// The objective of one design: a recommended.json, or a design file
+    /// {"config": PATH, "parameters": [...]} (or "bristles": {"length_mm", "theta_ref_deg"}).
+    Evaluate {
+        /// Design file.
+        design: PathBuf,
+        /// Print the evaluation as JSON on stdout.
+        #[arg(long)]
+        json: bool,
+    },
     /// 2-D force-ratio heatmap over two parameters, computed in parallel.
     FrMap {
         #[command(flatten)]
@@ -190,6 +226,24 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             serial,
             json,
         } => statics_cmd::fr_map(&common, &height, &x, &y, &out, serial, json),
+        Command::Optimize {
+            config,
+            out,
+            resume,
+            budget_evals,
+            budget_s,
+            seed,
+            sets,
+        } => optimize_cmd::optimize_cmd(&optimize_cmd::OptimizeArgs {
+            config: config.as_deref(),
+            out: &out,
+            resume,
+            budget_evals,
+            budget_s,
+            seed,
+            sets: &sets,
+        }),
+        Command::Evaluate { design, json } => optimize_cmd::evaluate_cmd(&design, json),
         Command::Simulate { file, out, sets } => dynamics_cmd::simulate_cmd(&file, &out, &sets),
         Command::SimulateSweep {
             files,

@@ -87,6 +87,21 @@ fn smoothstep(u: f64) -> (f64, f64, f64) {
 }
 
 impl Profile {
+    /// The same profile moved by `offset` (a wall moved, a pipe widened).
+    pub fn shifted(&self, offset: f64) -> Profile {
+        let mut p = self.clone();
+        match &mut p {
+            Profile::Constant(c) => *c += offset,
+            Profile::Linear { value, .. } => *value += offset,
+            Profile::Sine { offset: o, .. } => *o += offset,
+            Profile::Pulse { base, peak, .. } => {
+                *base += offset;
+                *peak += offset;
+            }
+        }
+        p
+    }
+
     /// Evaluate at time `t_s`.
     pub fn eval(&self, t_s: f64) -> ProfileValue {
         match *self {

@@ -229,6 +229,10 @@ pub struct SimulationConfig {
     /// Largest step, s (default: the sample interval).
     #[serde(default)]
     pub max_step_s: Option<f64>,
+    /// Cap on the integrator's step attempts (default: the integrator's 10 million);
+    /// a run that needs more ends with an error. The optimizer caps each design's run.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_steps: Option<usize>,
     /// Joint damping model.
     #[serde(default = "damping")]
     pub damping: DampingModel,
@@ -277,6 +281,10 @@ pub struct Scenario {
     pub walls: WallsConfig,
     /// Simulation settings.
     pub simulation: SimulationConfig,
+    /// The design record `foxtail optimize` writes into a recommended scenario
+    /// (objective, re-checks, per-bristle statics); the simulator ignores it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub design: Option<serde_json::Value>,
 }
 
 fn one() -> f64 {
@@ -436,6 +444,27 @@ impl Scenario {
         }
     }
 
+    /// Bristle `b`'s root height above the wall it leans on at t = 0, m.
+    pub fn initial_wall_gap_m(&self, built: &Built, b: usize) -> Result<f64, DynamicsError> {
+        let model = &built.model;
+        let y0 = crate::sim::initial_state(model, &built.q0);
+        let pose = model.segment_states(0.0, &y0)[model.bristles[b].segment];
+        let br = &model.bristles[b];
+        let (lower, upper) = model.walls(0.0);
+        let (sn, cs) = pose[2].sin_cos();
+        let root_y = pose[1] + sn * br.anchor_m[0] + cs * br.anchor_m[1];
+        match br.side {
+            Side::Lower => Ok(root_y - lower.value),
+            Side::Upper => match upper {
+                Some(u) => Ok(u.value - root_y),
+                None => Err(bad(
+                    format!("bristles[{b}]"),
+                    "an upper bristle needs walls.upper_mm",
+                )),
+            },
+        }
+    }
+
     /// The single-bristle static problems behind the `static_neutral` initial shapes of
     /// a built model: each bristle starts in the neutral equilibrium of one bristle
     /// whose root is as far from its wall as this one's is at t = 0. Spring 1 rests at
@@ -449,25 +478,11 @@ impl Scenario {
         let model = &built.model;
         let y0 = crate::sim::initial_state(model, &built.q0);
         let poses = model.segment_states(0.0, &y0);
-        let (lower, upper) = model.walls(0.0);
         let mut out = Vec::new();
         for &b in &built.needs_static_neutral {
             let br = &model.bristles[b];
             let pose = poses[br.segment];
-            let (sn, cs) = pose[2].sin_cos();
-            let root_y = pose[1] + sn * br.anchor_m[0] + cs * br.anchor_m[1];
-            let gap_m = match br.side {
-                Side::Lower => root_y - lower.value,
-                Side::Upper => match upper {
-                    Some(u) => u.value - root_y,
-                    None => {
-                        return Err(bad(
-                            format!("bristles[{b}].initial"),
-                            "static_neutral on an upper bristle needs walls.upper_mm",
-                        ))
-                    }
-                },
-            };
+            let gap_m = self.initial_wall_gap_m(built, b)?;
             let mut setup = self.bristle_setup_config(b);
             setup.bristle.theta_ref_deg -= br.side.sign() * pose[2].to_degrees();
             setup.environment.ground_height_mm = 0.0;

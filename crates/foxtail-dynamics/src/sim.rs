@@ -248,6 +248,7 @@ pub fn radau_settings(model: &Model, sim: &SimulationConfig) -> RadauSettings {
         atol,
         initial_step: 1e-7,
         max_step: sim.max_step_s.unwrap_or(sim.sample_interval_s),
+        max_steps: sim.max_steps.unwrap_or(RadauSettings::default().max_steps),
         ..RadauSettings::default()
     }
 }

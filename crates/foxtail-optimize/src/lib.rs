@@ -1,3 +1,26 @@
-//! Design optimisation of foxtail bristle sets.
+//! Design optimisation of foxtail bristle sets: which bristle lengths and reference
+//! angles make a robot travel farthest per gait cycle, in the environments it must
+//! work in, within what can be printed.
+//!
+//! - [`config`]: the optimisation config (`configs/optimize/*.json`), validated at load.
+//! - [`space`]: the design space: per-bristle lengths and angles from low-dimensional
+//!   families (uniform, linear, the paper's graded set, piecewise linear, free).
+//! - [`objective`]: a design's steady travel per cycle with the full dynamics, per
+//!   environment and combined; failures scored below every valid design.
+//! - [`search`]: argmin's particle swarm (population in parallel) and Nelder-Mead,
+//!   checkpointed after every iteration.
+//! - [`problem`]: a config and its scenario resolved into evaluators, baselines and
+//!   a search; the re-checks and the per-bristle statics of the recommendation.
+//! - [`stats`]: Spearman rank correlation for the fidelity and cycle-count studies.
+//! - [`print`]: the recommended robot as OpenSCAD source and a closed STL.
 
+pub mod config;
+mod error;
+pub mod objective;
 pub mod print;
+pub mod problem;
+pub mod search;
+pub mod space;
+pub mod stats;
+
+pub use error::OptimizeError;

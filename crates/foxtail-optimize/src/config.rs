@@ -1,0 +1,428 @@
+//! The optimisation config (`configs/optimize/*.json`): which scenario, the design
+//! space, the objective and its environments, the search and its budget. Unknown
+//! fields are rejected and every value is validated once, at load, with the field
+//! named.
+
+use serde::{Deserialize, Serialize};
+
+use crate::OptimizeError;
+
+/// One quantity's family of per-bristle distributions along a row (rear to front).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Family {
+    /// Every bristle the same: one parameter.
+    Uniform,
+    /// A linear ramp from the rear bristle to the front one: two parameters.
+    Linear,
+    /// The paper's graded set (section 4.1.3): the rear bristle on its own, the rest
+    /// rising (or falling) arithmetically from the second to the front one: three
+    /// parameters (rear, second, front). The paper's set is (17, 13, 17) mm.
+    Graded,
+    /// Piecewise linear through `knots` values at evenly spaced positions.
+    PiecewiseLinear,
+    /// One parameter per bristle.
+    Free,
+}
+
+/// Bounds and family of one designed quantity.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct QuantitySpace {
+    /// The family of distributions searched.
+    pub family: Family,
+    /// Knots of a `piecewise_linear` family (>= 2, at most the row's bristle count).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub knots: Option<usize>,
+    /// Lower bound of every bristle's value (mm for lengths, degrees for angles).
+    pub min: f64,
+    /// Upper bound of every bristle's value.
+    pub max: f64,
+}
+
+/// Whether the upper row is designed with the lower row or on its own.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Rows {
+    /// The upper row copies the lower row, position by position.
+    Tied,
+    /// Each row has its own parameters.
+    Free,
+}
+
+/// The design space.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DesignConfig {
+    /// Rows tied or free (default tied).
+    #[serde(default = "tied")]
+    pub rows: Rows,
+    /// Bristle length, mm.
+    pub length_mm: QuantitySpace,
+    /// Reference angle theta_ref, degrees.
+    pub theta_ref_deg: QuantitySpace,
+    /// Manufacturing limit: neighbouring bristles in a row are either the same length
+    /// or differ by at least this much, mm (default: no limit).
+    #[serde(default)]
+    pub min_length_step_mm: Option<f64>,
+    /// Manufacturing limit: every bristle's straight rest shape reaches its wall
+    /// (default false: the paper's graded set clears a 34 mm pipe's wall with its
+    /// 13 mm bristles until the pipe narrows, and that is what makes it travel).
+    #[serde(default)]
+    pub require_wall_contact_at_rest: bool,
+}
+
+/// What is maximised for one environment.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Measure {
+    /// Mean forward travel per cycle over the cycles after the first, mm.
+    TravelPerCycle,
+    /// Mean forward speed over the cycles after the first, mm/s.
+    MeanSpeed,
+}
+
+/// How the environments' values combine into the objective.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum Aggregate {
+    /// Their mean.
+    Mean,
+    /// Their minimum (the worst environment).
+    Min,
+    /// Mean minus k standard deviations (population standard deviation).
+    MeanMinusKStd {
+        /// k, >= 0.
+        k: f64,
+    },
+}
+
+/// The objective.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectiveConfig {
+    /// What is measured (default travel_per_cycle).
+    #[serde(default = "travel")]
+    pub measure: Measure,
+    /// Gait cycles simulated per environment (>= 2): the first carries the start
+    /// transient and is left out of the mean.
+    pub cycles: usize,
+    /// How environments combine (default mean).
+    #[serde(default = "mean")]
+    pub aggregate: Aggregate,
+}
+
+/// One environment a design must work in: changes to the scenario.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Environment {
+    /// Name for reports.
+    pub name: String,
+    /// Friction coefficient mu_k (default: the scenario's).
+    #[serde(default)]
+    pub mu_k: Option<f64>,
+    /// Pipe height at t = 0, mm (default: the scenario's): both walls move by half
+    /// the change, so the pipe stays centred on the body.
+    #[serde(default)]
+    pub pipe_height_mm: Option<f64>,
+    /// Multiplier on every segment's mass and inertia (default 1).
+    #[serde(default)]
+    pub mass_factor: Option<f64>,
+}
+
+/// A cheaper evaluator for the global search.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FidelityConfig {
+    /// Links per bristle (default: the scenario's).
+    #[serde(default)]
+    pub n_links: Option<i64>,
+    /// Cycles simulated (default: the objective's).
+    #[serde(default)]
+    pub cycles: Option<usize>,
+    /// Factor on every integrator tolerance (default 1).
+    #[serde(default)]
+    pub tolerance_factor: Option<f64>,
+}
+
+/// The search and its budget.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SearchConfig {
+    /// Seed of the particle swarm's generator.
+    #[serde(default = "one_u64")]
+    pub seed: u64,
+    /// Particles in the swarm (>= 2).
+    pub population: usize,
+    /// Swarm iterations after the initial population (>= 0).
+    pub iterations: usize,
+    /// Evaluations spent on the Nelder-Mead polish of the best design (0: none).
+    #[serde(default)]
+    pub polish_evals: usize,
+    /// Overall budget in design evaluations (baselines, swarm and polish together;
+    /// default: what `population`, `iterations` and `polish_evals` add up to).
+    #[serde(default)]
+    pub budget_evals: Option<usize>,
+    /// Wall-time budget, s, checked between iterations (default: none).
+    #[serde(default)]
+    pub budget_s: Option<f64>,
+    /// Simulator step attempts allowed per environment run: a design that needs more
+    /// fails with that reason (default 400 000).
+    #[serde(default = "max_steps")]
+    pub max_steps_per_run: usize,
+}
+
+/// The re-checks of the recommended design.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RecheckConfig {
+    /// Re-run at half the integrator tolerances (default true).
+    #[serde(default = "yes")]
+    pub half_tolerances: bool,
+    /// Re-run with the friction law's characteristic velocity this many times smaller
+    /// (default 10; 0 or 1 skips it).
+    #[serde(default = "ten")]
+    pub characteristic_velocity_divisor: f64,
+}
+
+impl Default for RecheckConfig {
+    fn default() -> Self {
+        RecheckConfig {
+            half_tolerances: true,
+            characteristic_velocity_divisor: 10.0,
+        }
+    }
+}
+
+/// A whole optimisation config.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OptimizeConfig {
+    /// What this optimisation is for.
+    #[serde(default)]
+    pub description: String,
+    /// The scenario whose bristles are designed, relative to this config's folder.
+    pub scenario: String,
+    /// `key=value` overrides applied to the scenario first (the `--set` engine).
+    #[serde(default)]
+    pub scenario_set: Vec<String>,
+    /// The design space.
+    pub design: DesignConfig,
+    /// The objective.
+    pub objective: ObjectiveConfig,
+    /// The environments (default: the scenario as it is, named "nominal").
+    #[serde(default)]
+    pub environments: Vec<Environment>,
+    /// The search.
+    pub search: SearchConfig,
+    /// A screening fidelity for the swarm (default none: the full dynamics throughout).
+    #[serde(default)]
+    pub screening: Option<FidelityConfig>,
+    /// Re-checks of the recommendation.
+    #[serde(default)]
+    pub recheck: RecheckConfig,
+}
+
+fn tied() -> Rows {
+    Rows::Tied
+}
+fn travel() -> Measure {
+    Measure::TravelPerCycle
+}
+fn mean() -> Aggregate {
+    Aggregate::Mean
+}
+fn one_u64() -> u64 {
+    1
+}
+fn max_steps() -> usize {
+    400_000
+}
+fn yes() -> bool {
+    true
+}
+fn ten() -> f64 {
+    10.0
+}
+
+impl OptimizeConfig {
+    /// Parse and validate config text (`origin` names it in messages). The design
+    /// space is checked against the scenario later, when the bristle rows are known.
+    pub fn from_json(text: &str, origin: &str) -> Result<Self, OptimizeError> {
+        let cfg: OptimizeConfig = serde_json::from_str(text).map_err(|e| OptimizeError::Parse {
+            origin: origin.to_string(),
+            message: e.to_string(),
+        })?;
+        cfg.validate(origin)?;
+        Ok(cfg)
+    }
+
+    /// The environments, the scenario as it is when none are listed.
+    pub fn environments(&self) -> Vec<Environment> {
+        if self.environments.is_empty() {
+            vec![Environment {
+                name: "nominal".into(),
+                mu_k: None,
+                pipe_height_mm: None,
+                mass_factor: None,
+            }]
+        } else {
+            self.environments.clone()
+        }
+    }
+
+    /// Check every value that does not need the scenario.
+    pub fn validate(&self, origin: &str) -> Result<(), OptimizeError> {
+        let bad = |field: &str, reason: String| OptimizeError::InvalidConfig {
+            origin: origin.to_string(),
+            field: field.to_string(),
+            reason,
+        };
+        for (name, q, lo_ok, hi_ok) in [
+            (
+                "design.length_mm",
+                &self.design.length_mm,
+                0.0,
+                f64::INFINITY,
+            ),
+            (
+                "design.theta_ref_deg",
+                &self.design.theta_ref_deg,
+                -80.0,
+                80.0,
+            ),
+        ] {
+            if !(q.min.is_finite() && q.max.is_finite()) {
+                return Err(bad(name, "min and max must be finite numbers".into()));
+            }
+            if q.min > q.max {
+                return Err(bad(
+                    &format!("{name}.min"),
+                    format!(
+                        "lower bound {} is above the upper bound {}: swap them or widen max",
+                        q.min, q.max
+                    ),
+                ));
+            }
+            if !(q.min > lo_ok) || !(q.max < hi_ok) {
+                return Err(bad(
+                    name,
+                    format!(
+                        "bounds [{}, {}] must lie inside ({lo_ok}, {hi_ok})",
+                        q.min, q.max
+                    ),
+                ));
+            }
+            match (q.family, q.knots) {
+                (Family::PiecewiseLinear, None) => {
+                    return Err(bad(
+                        &format!("{name}.knots"),
+                        "a piecewise_linear family needs `knots` (>= 2)".into(),
+                    ))
+                }
+                (Family::PiecewiseLinear, Some(k)) if k < 2 => {
+                    return Err(bad(
+                        &format!("{name}.knots"),
+                        format!("{k}: a piecewise_linear family needs at least 2 knots"),
+                    ))
+                }
+                (Family::PiecewiseLinear, _) | (_, None) => {}
+                (f, Some(_)) => {
+                    return Err(bad(
+                        &format!("{name}.knots"),
+                        format!("only a piecewise_linear family takes knots, not {f:?}"),
+                    ))
+                }
+            }
+        }
+        if let Some(s) = self.design.min_length_step_mm {
+            if !(s.is_finite() && s > 0.0) {
+                return Err(bad(
+                    "design.min_length_step_mm",
+                    format!("{s} must be a finite number > 0 (or leave it out)"),
+                ));
+            }
+        }
+        if self.objective.cycles < 2 {
+            return Err(bad(
+                "objective.cycles",
+                format!(
+                    "{}: at least 2 (the first cycle carries the start transient and is left out)",
+                    self.objective.cycles
+                ),
+            ));
+        }
+        if let Aggregate::MeanMinusKStd { k } = self.objective.aggregate {
+            if !(k.is_finite() && k >= 0.0) {
+                return Err(bad(
+                    "objective.aggregate.mean_minus_k_std.k",
+                    format!("{k} must be >= 0"),
+                ));
+            }
+        }
+        let mut names = std::collections::HashSet::new();
+        for (i, e) in self.environments.iter().enumerate() {
+            let f = |k: &str| format!("environments[{i}].{k}");
+            if !names.insert(e.name.as_str()) {
+                return Err(bad(&f("name"), format!("`{}` appears twice", e.name)));
+            }
+            if let Some(mu) = e.mu_k {
+                if !(mu.is_finite() && (0.0..=2.0).contains(&mu)) {
+                    return Err(bad(&f("mu_k"), format!("{mu} must be in [0, 2]")));
+                }
+            }
+            if let Some(h) = e.pipe_height_mm {
+                if !(h.is_finite() && h > 0.0) {
+                    return Err(bad(&f("pipe_height_mm"), format!("{h} must be > 0")));
+                }
+            }
+            if let Some(m) = e.mass_factor {
+                if !(m.is_finite() && m > 0.0) {
+                    return Err(bad(&f("mass_factor"), format!("{m} must be > 0")));
+                }
+            }
+        }
+        let s = &self.search;
+        if s.population < 2 {
+            return Err(bad(
+                "search.population",
+                format!("{}: the swarm needs at least 2 particles", s.population),
+            ));
+        }
+        if s.budget_evals == Some(0) {
+            return Err(bad("search.budget_evals", "0: give at least 1".into()));
+        }
+        if let Some(t) = s.budget_s {
+            if !(t.is_finite() && t > 0.0) {
+                return Err(bad("search.budget_s", format!("{t} must be > 0")));
+            }
+        }
+        if s.max_steps_per_run == 0 {
+            return Err(bad("search.max_steps_per_run", "0: give at least 1".into()));
+        }
+        if let Some(fc) = &self.screening {
+            if fc.n_links.is_some_and(|n| n < 1) {
+                return Err(bad("screening.n_links", "must be >= 1".into()));
+            }
+            if fc.cycles.is_some_and(|c| c < 2) {
+                return Err(bad("screening.cycles", "must be >= 2".into()));
+            }
+            if let Some(t) = fc.tolerance_factor {
+                if !(t.is_finite() && t > 0.0) {
+                    return Err(bad(
+                        "screening.tolerance_factor",
+                        format!("{t} must be > 0"),
+                    ));
+                }
+            }
+        }
+        let d = self.recheck.characteristic_velocity_divisor;
+        if !(d.is_finite() && d >= 0.0) {
+            return Err(bad(
+                "recheck.characteristic_velocity_divisor",
+                format!("{d} must be >= 0 (0 or 1 skips the re-check)"),
+            ));
+        }
+        Ok(())
+    }
+}
