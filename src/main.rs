@@ -171,6 +171,31 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Check the objective's settings on random designs: `--kind cycles` ranks them by
+    /// the configured cycles against a longer run; `--kind screening` ranks them by the
+    /// config's screening fidelity against the full dynamics (Spearman, speed-up).
+    OptimizeStudy {
+        /// Optimisation config (default configs/optimize/default.json).
+        config: Option<PathBuf>,
+        /// cycles or screening.
+        #[arg(long, default_value = "cycles")]
+        kind: String,
+        /// Random designs.
+        #[arg(long, default_value_t = 30)]
+        designs: usize,
+        /// Cycles of the long run (cycle study).
+        #[arg(long, default_value_t = 6)]
+        long_cycles: usize,
+        /// Seed of the random designs.
+        #[arg(long, default_value_t = 7)]
+        seed: u64,
+        /// Override a config field (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+        /// Output folder.
+        #[arg(long, value_name = "DIR", default_value = "results/optimize-study")]
+        out: PathBuf,
+    },
     /// 2-D force-ratio heatmap over two parameters, computed in parallel.
     FrMap {
         #[command(flatten)]
@@ -243,6 +268,23 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             seed,
             sets: &sets,
         }),
+        Command::OptimizeStudy {
+            config,
+            kind,
+            designs,
+            long_cycles,
+            seed,
+            sets,
+            out,
+        } => optimize_cmd::study_cmd(
+            config.as_deref(),
+            &kind,
+            designs,
+            long_cycles,
+            seed,
+            &sets,
+            &out,
+        ),
         Command::Evaluate { design, json } => optimize_cmd::evaluate_cmd(&design, json),
         Command::Simulate { file, out, sets } => dynamics_cmd::simulate_cmd(&file, &out, &sets),
         Command::SimulateSweep {

@@ -160,11 +160,14 @@ fn print_summary(problem: &OptimizeProblem, r: &OptimizeReport, wall_s: f64, out
     );
     for (b, e) in &r.baselines {
         let by = match (r.evaluation.objective, e.objective) {
-            (Some(a), Some(c)) => format!(
-                "beaten by {:.4} ({:+.1} %)",
-                a - c,
-                100.0 * (a - c) / c.abs().max(1e-12)
-            ),
+            (Some(a), Some(c)) if c.abs() > 1e-3 => {
+                format!(
+                    "beaten by {:.4}, {:+.1} %",
+                    a - c,
+                    100.0 * (a - c) / c.abs()
+                )
+            }
+            (Some(a), Some(c)) => format!("beaten by {:.4}", a - c),
             _ => "not comparable".into(),
         };
         eprintln!("  baseline {}: {} ({by})", b.name, fmt_obj(e.objective));
@@ -607,5 +610,129 @@ pub fn evaluate_cmd(file: &Path, json_out: bool) -> anyhow::Result<()> {
             e.reason.unwrap_or_default()
         );
     }
+    Ok(())
+}
+
+/// `foxtail optimize-study`: the cycle-count or the screening-fidelity study.
+pub fn study_cmd(
+    config: Option<&Path>,
+    kind: &str,
+    designs: usize,
+    long_cycles: usize,
+    seed: u64,
+    sets: &[String],
+    out: &Path,
+) -> anyhow::Result<()> {
+    use foxtail_optimize::objective::Fidelity;
+    use foxtail_optimize::study::{cycle_study, screening_study};
+    let config = config
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| PathBuf::from(DEFAULT_CONFIG));
+    let problem = OptimizeProblem::load(&config, sets).map_err(opt_error)?;
+    if designs < 3 {
+        return Err(UsageError("--designs: at least 3 for a rank correlation".into()).into());
+    }
+    let bar = ProgressBar::new_spinner();
+    bar.set_message(format!("optimize-study {kind}: {designs} designs"));
+    bar.enable_steady_tick(std::time::Duration::from_millis(200));
+    let report = match kind {
+        "cycles" => {
+            if long_cycles <= problem.config.objective.cycles {
+                return Err(UsageError(format!(
+                    "--long-cycles {long_cycles}: must exceed the objective's {} cycles",
+                    problem.config.objective.cycles
+                ))
+                .into());
+            }
+            cycle_study(&problem, designs, long_cycles, seed)
+        }
+        "screening" => {
+            let s = problem.config.screening.as_ref().ok_or_else(|| {
+                UsageError("the config has no `screening` section: add one, or --set screening='{\"n_links\": 3, \"cycles\": 2}'".into())
+            })?;
+            screening_study(
+                &problem,
+                &Fidelity::screening(&problem.config.objective, s),
+                designs,
+                seed,
+            )
+        }
+        other => {
+            return Err(UsageError(format!("--kind `{other}`: use cycles or screening")).into())
+        }
+    };
+    bar.finish_and_clear();
+    write_json(&out.join(format!("{kind}.json")), &report)?;
+    let pts: Vec<(f64, f64)> = report
+        .designs
+        .iter()
+        .filter_map(|d| match kind {
+            "cycles" => Some((d.objective_long?, d.objective_by_config?)),
+            _ => Some((d.reference.objective?, d.cheap.as_ref()?.objective?)),
+        })
+        .collect();
+    let mut marks = Vec::new();
+    let span = pts.iter().map(|p| p.0).fold(f64::NEG_INFINITY, f64::max)
+        - pts.iter().map(|p| p.0).fold(f64::INFINITY, f64::min);
+    let d = 0.01 * span.max(1e-6);
+    for (x, y) in &pts {
+        marks.extend([(x - d, *y), (x + d, *y), (f64::NAN, f64::NAN)]);
+    }
+    let lo = pts
+        .iter()
+        .map(|p| p.0.min(p.1))
+        .fold(f64::INFINITY, f64::min);
+    let hi = pts
+        .iter()
+        .map(|p| p.0.max(p.1))
+        .fold(f64::NEG_INFINITY, f64::max);
+    let (xl, yl) = match kind {
+        "cycles" => (
+            format!("objective over {long_cycles} cycles (mm per cycle)"),
+            format!("objective over {} cycles", problem.config.objective.cycles),
+        ),
+        _ => (
+            "full dynamics (mm per cycle)".to_string(),
+            "screening (mm per cycle)".to_string(),
+        ),
+    };
+    let title = format!(
+        "{kind} study: Spearman {} on {} designs{}",
+        report
+            .spearman
+            .map(|r| format!("{r:.3}"))
+            .unwrap_or_else(|| "-".into()),
+        report.scored,
+        report
+            .speedup
+            .map(|s| format!(", {s:.1}x cheaper"))
+            .unwrap_or_default()
+    );
+    let series = [
+        Series {
+            label: "designs".into(),
+            points: marks,
+            color: series_color(0),
+            dashed: false,
+        },
+        Series {
+            label: "y = x".into(),
+            points: vec![(lo, lo), (hi, hi)],
+            color: RGBColor(120, 120, 120),
+            dashed: true,
+        },
+    ];
+    write_figure(&out.join(format!("{kind}.svg")), |p| {
+        plot::line_svg(p, &title, &xl, &yl, &series)
+    })?;
+    eprintln!(
+        "optimize-study {kind}: Spearman {} on {} scored of {designs} designs; mean wall {:.2} s (reference) and {:.2} s (cheap){}; wrote {}/{kind}.{{json,svg}}",
+        report.spearman.map(|r| format!("{r:.4}")).unwrap_or_else(|| "-".into()),
+        report.scored,
+        report.mean_wall_s.0,
+        report.mean_wall_s.1,
+        report.speedup.map(|s| format!(", speed-up {s:.2}x")).unwrap_or_default(),
+        out.display()
+    );
     Ok(())
 }

@@ -183,6 +183,11 @@ pub struct RecheckConfig {
     /// (default 10; 0 or 1 skips it).
     #[serde(default = "ten")]
     pub characteristic_velocity_divisor: f64,
+    /// Step attempts allowed per run in the re-checks (default 60 000): a smaller
+    /// characteristic velocity steepens the friction law, and where the integrator
+    /// cannot resolve its stick-slip corners the re-check fails at a bounded cost.
+    #[serde(default = "recheck_steps")]
+    pub max_steps_per_run: usize,
 }
 
 impl Default for RecheckConfig {
@@ -190,6 +195,7 @@ impl Default for RecheckConfig {
         RecheckConfig {
             half_tolerances: true,
             characteristic_velocity_divisor: 10.0,
+            max_steps_per_run: recheck_steps(),
         }
     }
 }
@@ -237,6 +243,9 @@ fn one_u64() -> u64 {
 }
 fn max_steps() -> usize {
     400_000
+}
+fn recheck_steps() -> usize {
+    60_000
 }
 fn yes() -> bool {
     true

@@ -12,6 +12,7 @@
 //! - [`problem`]: a config and its scenario resolved into evaluators, baselines and
 //!   a search; the re-checks and the per-bristle statics of the recommendation.
 //! - [`stats`]: Spearman rank correlation for the fidelity and cycle-count studies.
+//! - [`study`]: those studies on seeded random designs.
 //! - [`print`]: the recommended robot as OpenSCAD source and a closed STL.
 
 pub mod config;
@@ -22,5 +23,6 @@ pub mod problem;
 pub mod search;
 pub mod space;
 pub mod stats;
+pub mod study;
 
 pub use error::OptimizeError;

@@ -392,6 +392,7 @@ impl OptimizeProblem {
             .map(|f| {
                 let mut ev = (*self.full).clone();
                 ev.fidelity = f.clone();
+                ev.max_steps = r.max_steps_per_run;
                 let e = ev.evaluate_values(values);
                 let rel = match (e.objective, reference.objective) {
                     (Some(a), Some(b)) if b != 0.0 => Some((a - b) / b.abs()),
@@ -570,6 +571,7 @@ impl OptimizeProblem {
             },
             "rechecks": report.rechecks.iter().map(|r| json!({
                 "name": r.name, "objective": r.evaluation.objective, "relative_change": r.relative_change,
+                "wall_time_s": r.evaluation.wall_time_s,
                 "status": r.evaluation.status, "reason": r.evaluation.reason,
             })).collect::<Vec<_>>(),
             "baselines": baselines,

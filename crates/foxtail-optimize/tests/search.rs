@@ -1,0 +1,176 @@
+//! The search finds a planted optimum, and is reproducible: the same seed gives the
+//! same history, one thread and two give the same history, and a run interrupted
+//! after a few iterations and resumed from its checkpoints ends exactly where an
+//! uninterrupted run does.
+
+use std::path::Path;
+use std::sync::Arc;
+
+use foxtail_optimize::objective::{Evaluate, Evaluation, Status};
+use foxtail_optimize::problem::OptimizeProblem;
+use foxtail_optimize::search::{run_search, SearchHooks, SearchReport, SearchSettings};
+
+/// A smooth objective on the default design space with its maximum at `planted`
+/// (physical parameters): minus the squared distance in units of each bound's width.
+struct Planted {
+    planted: Vec<f64>,
+    width: Vec<f64>,
+}
+
+impl Evaluate for Planted {
+    fn evaluate(&self, p: &[f64]) -> Evaluation {
+        let d2: f64 = p
+            .iter()
+            .zip(&self.planted)
+            .zip(&self.width)
+            .map(|((a, b), w)| ((a - b) / w).powi(2))
+            .sum();
+        Evaluation {
+            objective: Some(1.0 - d2),
+            status: Status::Ok,
+            reason: None,
+            environments: vec![],
+            evaluator: "full".into(),
+            wall_time_s: 0.0,
+            violation: 0.0,
+        }
+    }
+}
+
+fn default_problem() -> OptimizeProblem {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/optimize/default.json");
+    OptimizeProblem::load(&path, &[]).unwrap()
+}
+
+fn search(
+    p: &OptimizeProblem,
+    seed: u64,
+    ckpt: Option<&Path>,
+    hooks: &SearchHooks,
+) -> Result<SearchReport, foxtail_optimize::OptimizeError> {
+    let space = p.space.clone();
+    // a planted optimum off-centre, away from the bounds: lengths 16.2 / 13.4 /
+    // 14.9 mm, angles 11 -> 24 deg
+    let planted = vec![16.2, 13.4, 14.9, 11.0, 24.0];
+    let width = space.parameters.iter().map(|q| q.max - q.min).collect();
+    let eval: Arc<dyn Evaluate> = Arc::new(Planted { planted, width });
+    let to_physical = Arc::new(move |u: &[f64]| space.to_physical(u));
+    let settings = SearchSettings {
+        seed,
+        population: 12,
+        iterations: 9,
+        polish_evals: 60,
+        budget_s: None,
+    };
+    let baselines = vec![("centre".to_string(), vec![0.5; p.space.dim()])];
+    run_search(
+        p.space.dim(),
+        to_physical,
+        eval.clone(),
+        eval,
+        true,
+        &baselines,
+        &settings,
+        ckpt,
+        hooks,
+    )
+}
+
+fn best_params(p: &OptimizeProblem, r: &SearchReport) -> Vec<f64> {
+    p.space.to_physical(&r.history[r.best].unit)
+}
+
+#[test]
+fn finds_the_planted_optimum_from_three_seeds() {
+    let p = default_problem();
+    assert_eq!(p.space.dim(), 5);
+    for seed in [1, 2, 3] {
+        let r = search(&p, seed, None, &SearchHooks::default()).unwrap();
+        let best = best_params(&p, &r);
+        let target = [16.2, 13.4, 14.9, 11.0, 24.0];
+        for ((b, t), q) in best.iter().zip(target).zip(&p.space.parameters) {
+            // within 1 % of each bound's width
+            assert!(
+                (b - t).abs() < 0.01 * (q.max - q.min),
+                "seed {seed}: {} = {b}, planted {t}",
+                q.name
+            );
+        }
+        // the polish improved on the swarm
+        let swarm_best = r
+            .history
+            .iter()
+            .filter(|h| h.stage == "swarm")
+            .map(|h| h.evaluation.cost())
+            .fold(f64::INFINITY, f64::min);
+        assert!(r.history[r.best].evaluation.cost() <= swarm_best);
+        assert_eq!(
+            r.history.len(),
+            1 + 12 * 10 + r.history.iter().filter(|h| h.stage == "polish").count()
+        );
+    }
+}
+
+#[test]
+fn same_seed_same_history_and_threads_do_not_matter() {
+    let p = default_problem();
+    let a = search(&p, 5, None, &SearchHooks::default()).unwrap();
+    let b = search(&p, 5, None, &SearchHooks::default()).unwrap();
+    assert_eq!(a.history, b.history);
+    let c = search(&p, 6, None, &SearchHooks::default()).unwrap();
+    assert_ne!(a.history, c.history, "another seed, another history");
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    let two = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    let h1 = one
+        .install(|| search(&p, 5, None, &SearchHooks::default()))
+        .unwrap();
+    let h2 = two
+        .install(|| search(&p, 5, None, &SearchHooks::default()))
+        .unwrap();
+    assert_eq!(h1.history, h2.history);
+    assert_eq!(h1.history, a.history);
+}
+
+#[test]
+fn an_interrupted_run_resumes_to_the_same_result() {
+    let p = default_problem();
+    let tmp = std::env::temp_dir().join(format!("foxtail-resume-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&tmp);
+    let full = search(&p, 9, None, &SearchHooks::default()).unwrap();
+    // interrupted in the swarm's fourth iteration, then in the polish
+    for stop in [1 + 12 * 4 + 5, 1 + 12 * 10 + 20] {
+        let hooks = SearchHooks {
+            progress: None,
+            interrupt_after_evals: Some(stop),
+        };
+        let err = search(&p, 9, Some(&tmp), &hooks).unwrap_err();
+        assert!(err.to_string().contains("interrupted"), "{err}");
+    }
+    assert!(tmp.join("swarm.arg").exists() && tmp.join("polish.arg").exists());
+    // the resumed run evaluates only what the last checkpoint had not (part of the
+    // polish): it continues, it does not start over
+    let fresh = Arc::new(std::sync::atomic::AtomicUsize::new(0));
+    let f2 = fresh.clone();
+    let hooks = SearchHooks {
+        progress: Some(Arc::new(move |_, _| {
+            f2.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+        })),
+        interrupt_after_evals: None,
+    };
+    let resumed = search(&p, 9, Some(&tmp), &hooks).unwrap();
+    let polish = full.history.iter().filter(|h| h.stage == "polish").count();
+    let done = fresh.load(std::sync::atomic::Ordering::SeqCst);
+    assert!(
+        done > 0 && done < polish,
+        "{done} fresh evaluations of {polish}"
+    );
+    assert_eq!(resumed.history, full.history);
+    assert_eq!(resumed.best, full.best);
+    let _ = std::fs::remove_dir_all(&tmp);
+}

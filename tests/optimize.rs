@@ -1,0 +1,338 @@
+//! End-to-end: `foxtail optimize` on the bundled default config with a tiny budget
+//! writes every promised file; the STL is a closed, consistently oriented solid whose
+//! volume is the body's and bristles' analytic volume; `foxtail simulate` of the
+//! recommended scenario reproduces the reported travel to round-off; `foxtail
+//! evaluate` scores the same design alike; `--resume` on a finished run gives the
+//! same answer; bad configs exit 2 with one message naming the field.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn foxtail(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_foxtail"))
+        .args(args)
+        .output()
+        .expect("run foxtail")
+}
+
+fn tempdir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("foxtail-opt-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn ok(out: &Output) {
+    assert!(
+        out.status.success(),
+        "exit {:?}: {}",
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+fn read_json(p: &Path) -> serde_json::Value {
+    serde_json::from_slice(&std::fs::read(p).unwrap()).unwrap()
+}
+
+/// The tiny budget CI affords: the two baselines plus a swarm of two, two cycles.
+/// (The re-check at a ten times smaller characteristic velocity is left out: it runs
+/// into its step budget on this scenario, see the issue note, and costs a minute.)
+const TINY: [&str; 10] = [
+    "--set",
+    "search.population=2",
+    "--set",
+    "search.iterations=0",
+    "--set",
+    "search.polish_evals=0",
+    "--set",
+    "objective.cycles=2",
+    "--set",
+    "recheck.characteristic_velocity_divisor=0",
+];
+
+/// Vertices of an ASCII STL, three per facet.
+fn stl_triangles(text: &str) -> Vec<[[f64; 3]; 3]> {
+    let v: Vec<[f64; 3]> = text
+        .lines()
+        .filter_map(|l| l.trim().strip_prefix("vertex "))
+        .map(|l| {
+            let x: Vec<f64> = l.split_whitespace().map(|t| t.parse().unwrap()).collect();
+            [x[0], x[1], x[2]]
+        })
+        .collect();
+    v.chunks(3).map(|c| [c[0], c[1], c[2]]).collect()
+}
+
+#[test]
+fn default_optimisation_end_to_end() {
+    let dir = tempdir("default");
+    let d = dir.to_str().unwrap();
+    let mut args = vec!["optimize", "configs/optimize/default.json", "--out", d];
+    args.extend(TINY);
+    ok(&foxtail(&args));
+    for f in [
+        "recommended.json",
+        "recommended.csv",
+        "history.csv",
+        "convergence.svg",
+        "robot.svg",
+        "bristles.scad",
+        "bristles.stl",
+    ] {
+        let m = std::fs::metadata(dir.join(f)).unwrap_or_else(|_| panic!("{f} missing"));
+        assert!(m.len() > 100, "{f} is nearly empty");
+    }
+    let rec = read_json(&dir.join("recommended.json"));
+    let design = &rec["design"];
+    // two baselines + two particles, each recorded with its status and evaluator
+    let history = std::fs::read_to_string(dir.join("history.csv")).unwrap();
+    let rows: Vec<&str> = history.lines().skip(1).collect();
+    assert_eq!(rows.len(), 4, "{history}");
+    assert!(
+        rows[0].starts_with("0,baseline:uniform,")
+            && rows[1].starts_with("1,baseline:paper_graded,")
+    );
+    assert!(rows.iter().all(|r| r.contains(",full,")));
+    // the recommendation is at least as good as both baselines (both are candidates)
+    let best = design["objective"].as_f64().unwrap();
+    for b in design["baselines"].as_array().unwrap() {
+        assert!(b["inside_design_space"].as_bool().unwrap());
+        assert!(best >= b["objective"].as_f64().unwrap());
+    }
+    // the paper's claim the default config is built on: graded bristles travel, uniform
+    // ones do not (paper section 4.1.3); numbers from two cycles, the second one's travel
+    let base: HashMap<&str, f64> = design["baselines"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|b| {
+            (
+                b["name"].as_str().unwrap(),
+                b["objective"].as_f64().unwrap(),
+            )
+        })
+        .collect();
+    assert!(
+        base["paper_graded"] > 1.0 && base["uniform"].abs() < 0.01,
+        "{base:?}"
+    );
+    // per-bristle statics: 16 rows, lengths as designed
+    let csv = std::fs::read_to_string(dir.join("recommended.csv")).unwrap();
+    let lengths: Vec<f64> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(4).unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(lengths.len(), 16);
+    assert_eq!(design["bristles"].as_array().unwrap().len(), 16);
+
+    // the STL: closed, consistently oriented, with the analytic volume
+    let tris = stl_triangles(&std::fs::read_to_string(dir.join("bristles.stl")).unwrap());
+    let q = |p: [f64; 3]| p.map(|x| (x * 1e6).round() as i64);
+    let mut edges: HashMap<([i64; 3], [i64; 3]), i32> = HashMap::new();
+    for t in &tris {
+        for k in 0..3 {
+            *edges.entry((q(t[k]), q(t[(k + 1) % 3]))).or_default() += 1;
+        }
+    }
+    for ((a, b), n) in &edges {
+        assert_eq!(*n, 1, "edge traversed twice the same way");
+        assert_eq!(
+            edges.get(&(*b, *a)),
+            Some(&1),
+            "edge {a:?}-{b:?} has no twin"
+        );
+    }
+    let volume: f64 = tris
+        .iter()
+        .map(|[a, b, c]| {
+            (a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0])
+                + a[2] * (b[0] * c[1] - b[1] * c[0]))
+                / 6.0
+        })
+        .sum();
+    // body 31.5 x 8.5 x 2 mm; each bristle L x 0.4 x 0.4 mm, whatever its angle
+    let analytic = 31.5 * 8.5 * 2.0 + lengths.iter().map(|l| l * 0.16).sum::<f64>();
+    assert!(
+        ((volume - analytic) / analytic).abs() < 1e-6,
+        "STL volume {volume} mm^3, analytic {analytic}"
+    );
+    // (the CSV rounds lengths to 1e-4 mm: 16 x 1e-4 x 0.16 / 571 < 1e-6)
+
+    // `foxtail simulate` runs the recommended scenario unchanged and gives its travel
+    let sim = dir.join("sim");
+    ok(&foxtail(&[
+        "simulate",
+        dir.join("recommended.json").to_str().unwrap(),
+        "--out",
+        sim.to_str().unwrap(),
+    ]));
+    let summary = read_json(&sim.join("summary.json"));
+    let simulated: Vec<f64> = summary["travel_per_cycle_m"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap() * 1e3)
+        .collect();
+    let reported: Vec<f64> = design["this_file"]["travel_per_cycle_mm"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    assert_eq!(simulated.len(), 2);
+    for (s, r) in simulated.iter().zip(&reported) {
+        assert!(
+            (s - r).abs() <= 1e-9 * r.abs().max(1.0),
+            "simulate {s} against reported {r}"
+        );
+    }
+
+    // `foxtail evaluate` of the recommended file, and of a parameter file
+    let out = foxtail(&[
+        "evaluate",
+        dir.join("recommended.json").to_str().unwrap(),
+        "--json",
+    ]);
+    ok(&out);
+    let e: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!((e["objective"].as_f64().unwrap() - best).abs() <= 1e-9 * best.abs().max(1.0));
+    let params: Vec<f64> = design["parameters"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["value"].as_f64().unwrap())
+        .collect();
+    let cfg = std::fs::canonicalize("configs/optimize/default.json").unwrap();
+    // the parameter file names the config with the same tiny --set values baked in
+    let mut cfg_v = read_json(&cfg);
+    cfg_v["objective"]["cycles"] = 2.into();
+    cfg_v["scenario"] = std::fs::canonicalize("configs/scenarios/gait-pipe-height-graded.json")
+        .unwrap()
+        .to_str()
+        .unwrap()
+        .into();
+    std::fs::write(dir.join("cfg.json"), cfg_v.to_string()).unwrap();
+    std::fs::write(
+        dir.join("design.json"),
+        serde_json::json!({"config": "cfg.json", "parameters": params}).to_string(),
+    )
+    .unwrap();
+    let out = foxtail(&[
+        "evaluate",
+        dir.join("design.json").to_str().unwrap(),
+        "--json",
+    ]);
+    ok(&out);
+    let e: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!((e["objective"].as_f64().unwrap() - best).abs() <= 1e-9 * best.abs().max(1.0));
+
+    // resuming a finished run answers from its checkpoints with the same history
+    let mut args = vec![
+        "optimize",
+        "configs/optimize/default.json",
+        "--out",
+        d,
+        "--resume",
+    ];
+    args.extend(TINY);
+    ok(&foxtail(&args));
+    // (every column but the wall time)
+    let strip = |h: &str| -> Vec<String> {
+        h.lines()
+            .map(|l| l.rsplit_once(',').map_or(l, |x| x.0).to_string())
+            .collect()
+    };
+    assert_eq!(
+        strip(&std::fs::read_to_string(dir.join("history.csv")).unwrap()),
+        strip(&history)
+    );
+    let again = read_json(&dir.join("recommended.json"));
+    assert_eq!(again["design"]["objective"], design["objective"]);
+    // a resume with another seed is refused, naming the cause
+    let mut args = vec![
+        "optimize",
+        "configs/optimize/default.json",
+        "--out",
+        d,
+        "--resume",
+        "--seed",
+        "99",
+    ];
+    args.extend(TINY);
+    let out = foxtail(&args);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("another config, seed or budget"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A config from the default with one change; returns its path.
+fn bad_config(dir: &Path, name: &str, edit: impl FnOnce(&mut serde_json::Value)) -> PathBuf {
+    let mut v = read_json(Path::new("configs/optimize/default.json"));
+    v["scenario"] = std::fs::canonicalize("configs/scenarios/gait-pipe-height-graded.json")
+        .unwrap()
+        .to_str()
+        .unwrap()
+        .into();
+    edit(&mut v);
+    let p = dir.join(format!("{name}.json"));
+    std::fs::write(&p, v.to_string()).unwrap();
+    p
+}
+
+#[test]
+fn bad_configs_name_the_field_and_exit_2() {
+    let dir = tempdir("bad");
+    let cases: Vec<(&str, Box<dyn FnOnce(&mut serde_json::Value)>, &str)> = vec![
+        (
+            "bounds",
+            Box::new(|v| v["design"]["length_mm"]["min"] = 20.0.into()),
+            "design.length_mm.min",
+        ),
+        (
+            "scenario",
+            Box::new(|v| v["scenario"] = "no/such/scenario.json".into()),
+            "`scenario`: no scenario file",
+        ),
+        (
+            "population",
+            Box::new(|v| v["search"]["population"] = 0.into()),
+            "search.population",
+        ),
+        (
+            "knots",
+            Box::new(
+                |v| v["design"]["length_mm"] = serde_json::json!({"family": "piecewise_linear", "knots": 9, "min": 12.0, "max": 18.0}),
+            ),
+            "design.length_mm.family",
+        ),
+        (
+            "mu",
+            Box::new(|v| {
+                v["environments"] = serde_json::json!([{"name": "slippery", "mu_k": -0.1}])
+            }),
+            "environments[0].mu_k",
+        ),
+        (
+            "unknown",
+            Box::new(|v| v["search"]["populaton"] = 3.into()),
+            "unknown field `populaton`",
+        ),
+    ];
+    for (name, edit, needle) in cases {
+        let p = bad_config(&dir, name, edit);
+        let out = foxtail(&[
+            "optimize",
+            p.to_str().unwrap(),
+            "--out",
+            dir.join("o").to_str().unwrap(),
+        ]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{name}: {err}");
+        assert!(err.contains(needle), "{name}: `{needle}` not in: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{name}: one message: {err}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
