@@ -285,7 +285,8 @@ fn bad_config(dir: &Path, name: &str, edit: impl FnOnce(&mut serde_json::Value))
 #[test]
 fn bad_configs_name_the_field_and_exit_2() {
     let dir = tempdir("bad");
-    let cases: Vec<(&str, Box<dyn FnOnce(&mut serde_json::Value)>, &str)> = vec![
+    type Edit = Box<dyn FnOnce(&mut serde_json::Value)>;
+    let cases: Vec<(&str, Edit, &str)> = vec![
         (
             "bounds",
             Box::new(|v| v["design"]["length_mm"]["min"] = 20.0.into()),
