@@ -115,8 +115,11 @@ pub fn optimize_cmd(a: &OptimizeArgs) -> anyhow::Result<()> {
         .progress_chars("=> "),
     );
     let b2 = bar.clone();
+    let fresh = Arc::new(std::sync::atomic::AtomicUsize::new(0));
+    let f2 = fresh.clone();
     let hooks = SearchHooks {
         progress: Some(Arc::new(move |n, best| {
+            f2.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
             b2.set_position(n as u64);
             if best < 1e5 {
                 b2.set_message(format!("best {:.4} mm/cycle", -best));
@@ -136,7 +139,13 @@ pub fn optimize_cmd(a: &OptimizeArgs) -> anyhow::Result<()> {
     bar.finish_and_clear();
     write_outputs(&problem, &report, a.out)?;
     let wall = t0.elapsed().as_secs_f64();
-    print_summary(&problem, &report, wall, a.out);
+    print_summary(
+        &problem,
+        &report,
+        fresh.load(std::sync::atomic::Ordering::Relaxed),
+        wall,
+        a.out,
+    );
     Ok(())
 }
 
@@ -144,12 +153,25 @@ fn fmt_obj(v: Option<f64>) -> String {
     v.map(|x| format!("{x:.4}")).unwrap_or_else(|| "-".into())
 }
 
-fn print_summary(problem: &OptimizeProblem, r: &OptimizeReport, wall_s: f64, out: &Path) {
+fn print_summary(
+    problem: &OptimizeProblem,
+    r: &OptimizeReport,
+    fresh: usize,
+    wall_s: f64,
+    out: &Path,
+) {
     let n = r.search.history.len();
+    let rate = if fresh > 0 {
+        format!(
+            "{fresh} evaluated in this run, {:.2} designs/s",
+            fresh as f64 / r.search.wall_time_s.max(1e-9)
+        )
+    } else {
+        "all answered from the checkpoints".into()
+    };
     eprintln!(
-        "optimize {}: {n} designs in {wall_s:.1} s wall ({:.2} designs/s, search {:.1} s); stops: {}",
+        "optimize {}: {n} designs in {wall_s:.1} s wall ({rate}, search {:.1} s); stops: {}",
         problem.origin,
-        n as f64 / r.search.wall_time_s.max(1e-9),
         r.search.wall_time_s,
         r.search.stops.join("; ")
     );
@@ -344,6 +366,18 @@ fn write_convergence(r: &OptimizeReport, path: &Path) -> anyhow::Result<()> {
             });
         }
     }
+    // headroom above the data for the legend (an unlabelled point draws nothing)
+    let top = series
+        .iter()
+        .flat_map(|s| s.points.iter().map(|p| p.1))
+        .filter(|y| y.is_finite())
+        .fold(0.0, f64::max);
+    series.push(Series {
+        label: String::new(),
+        points: vec![(0.0, 1.5 * top)],
+        color: RGBColor(255, 255, 255),
+        dashed: false,
+    });
     write_figure(path, |p| {
         plot::line_svg(
             p,

@@ -13,7 +13,7 @@
 //!   a search; the re-checks and the per-bristle statics of the recommendation.
 //! - [`stats`]: Spearman rank correlation for the fidelity and cycle-count studies.
 //! - [`study`]: those studies on seeded random designs.
-//! - [`print`]: the recommended robot as OpenSCAD source and a closed STL.
+//! - [`print`](mod@print): the recommended robot as OpenSCAD source and a closed STL.
 
 pub mod config;
 mod error;

@@ -417,6 +417,13 @@ pub fn run_search(
                     evaluation,
                 })
                 .collect();
+            if let Some(p) = &hooks.progress {
+                let mut best = f64::INFINITY;
+                for (i, h) in r.iter().enumerate() {
+                    best = best.min(h.evaluation.cost());
+                    p(i + 1, best);
+                }
+            }
             if let Some(f) = &baseline_file {
                 let text =
                     serde_json::to_string(&r).map_err(|e| OptimizeError::Search(e.to_string()))?;

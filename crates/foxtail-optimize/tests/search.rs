@@ -174,3 +174,71 @@ fn an_interrupted_run_resumes_to_the_same_result() {
     assert_eq!(resumed.best, full.best);
     let _ = std::fs::remove_dir_all(&tmp);
 }
+
+/// Fails wherever the rear bristle is longer than 16 mm (as a simulation that did not
+/// finish would), else the planted objective.
+struct FailsLong(Planted);
+
+impl Evaluate for FailsLong {
+    fn evaluate(&self, p: &[f64]) -> Evaluation {
+        let mut e = self.0.evaluate(p);
+        if p[0] > 16.0 {
+            e.objective = None;
+            e.status = Status::Failed;
+            e.reason = Some("integration failed (test)".into());
+        }
+        e
+    }
+}
+
+#[test]
+fn failed_designs_are_recorded_and_ranked_below_every_valid_one() {
+    let p = default_problem();
+    let space = p.space.clone();
+    let width = space.parameters.iter().map(|q| q.max - q.min).collect();
+    // the planted optimum (rear bristle 17 mm) lies in the failing region
+    let eval: Arc<dyn Evaluate> = Arc::new(FailsLong(Planted {
+        planted: vec![17.0, 13.4, 14.9, 11.0, 24.0],
+        width,
+    }));
+    let to_physical = Arc::new(move |u: &[f64]| space.to_physical(u));
+    let settings = SearchSettings {
+        seed: 4,
+        population: 10,
+        iterations: 5,
+        polish_evals: 30,
+        budget_s: None,
+    };
+    let r = run_search(
+        p.space.dim(),
+        to_physical,
+        eval.clone(),
+        eval,
+        true,
+        &[],
+        &settings,
+        None,
+        &SearchHooks::default(),
+    )
+    .unwrap();
+    let failed: Vec<_> = r
+        .history
+        .iter()
+        .filter(|h| h.evaluation.status == Status::Failed)
+        .collect();
+    assert!(!failed.is_empty(), "the search visits the failing region");
+    assert!(failed
+        .iter()
+        .all(|h| h.evaluation.reason.as_deref() == Some("integration failed (test)")));
+    let best = &r.history[r.best];
+    assert_eq!(best.evaluation.status, Status::Ok);
+    let worst_valid = r
+        .history
+        .iter()
+        .filter(|h| h.evaluation.status == Status::Ok)
+        .map(|h| h.evaluation.cost())
+        .fold(f64::NEG_INFINITY, f64::max);
+    assert!(failed.iter().all(|h| h.evaluation.cost() > worst_valid));
+    // the best valid design sits at the edge of the failing region
+    assert!(p.space.to_physical(&best.unit)[0] <= 16.0);
+}
