@@ -32,6 +32,49 @@ pub fn rectangle(x: f64, y: f64, psi: f64, w: f64, h: f64) -> Vec<(f64, f64)> {
         .collect()
 }
 
+/// The robot of `model` at time `t_s` in state `y` (segment poses `poses`, SI) as
+/// a frame in mm.
+pub fn frame_at(
+    model: &foxtail_dynamics::model::Model,
+    t_s: f64,
+    y: &[f64],
+    poses: &[[f64; 3]],
+) -> Frame {
+    let (lower, upper) = model.walls(t_s);
+    Frame {
+        t_s,
+        segments: poses
+            .iter()
+            .zip(&model.segments)
+            .map(|(p, g)| {
+                rectangle(
+                    p[0] * 1e3,
+                    p[1] * 1e3,
+                    p[2],
+                    g.width_m * 1e3,
+                    g.height_m * 1e3,
+                )
+            })
+            .collect(),
+        bristles: model
+            .bristle_shapes(t_s, y)
+            .iter()
+            .map(|pts| pts.iter().map(|p| (p[0] * 1e3, p[1] * 1e3)).collect())
+            .collect(),
+        lower_mm: lower.value * 1e3,
+        upper_mm: upper.map(|u| u.value * 1e3),
+    }
+}
+
+/// Which bristles of `model` are on the upper side.
+pub fn upper_sides(model: &foxtail_dynamics::model::Model) -> Vec<bool> {
+    model
+        .bristles
+        .iter()
+        .map(|b| b.side == foxtail_dynamics::model::Side::Upper)
+        .collect()
+}
+
 fn points(p: &[(f64, f64)]) -> String {
     let mut s = String::new();
     for (i, (x, y)) in p.iter().enumerate() {

@@ -407,38 +407,9 @@ fn write_animation(built: &Built, run: &Run, path: &Path) -> anyhow::Result<()> 
             continue;
         }
         let Some(y) = run_states(run, idx) else { break };
-        let mm = |p: &[f64; 2]| (p[0] * 1e3, p[1] * 1e3);
-        let (lower, upper) = model.walls(s.t_s);
-        frames.push(animation::Frame {
-            t_s: s.t_s,
-            segments: s
-                .segments
-                .iter()
-                .zip(&model.segments)
-                .map(|(p, g)| {
-                    animation::rectangle(
-                        p[0] * 1e3,
-                        p[1] * 1e3,
-                        p[2],
-                        g.width_m * 1e3,
-                        g.height_m * 1e3,
-                    )
-                })
-                .collect(),
-            bristles: model
-                .bristle_shapes(s.t_s, y)
-                .iter()
-                .map(|pts| pts.iter().map(mm).collect())
-                .collect(),
-            lower_mm: lower.value * 1e3,
-            upper_mm: upper.map(|u| u.value * 1e3),
-        });
+        frames.push(animation::frame_at(model, s.t_s, y, &s.segments));
     }
-    let upper: Vec<bool> = model
-        .bristles
-        .iter()
-        .map(|b| b.side == foxtail_dynamics::model::Side::Upper)
-        .collect();
+    let upper = animation::upper_sides(model);
     let title = model
         .segments
         .first()

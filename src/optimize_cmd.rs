@@ -393,36 +393,9 @@ fn write_convergence(r: &OptimizeReport, path: &Path) -> anyhow::Result<()> {
 fn frame_of(sc: &Scenario) -> anyhow::Result<(Frame, Vec<bool>)> {
     let r = foxtail_scenario::resolve(sc).map_err(crate::dynamics_cmd::scenario_error)?;
     let model = &r.built.model;
-    let segs = model.segment_states(0.0, &r.y0);
-    let (lower, upper) = model.walls(0.0);
-    let frame = Frame {
-        t_s: 0.0,
-        segments: segs
-            .iter()
-            .zip(&model.segments)
-            .map(|(p, g)| {
-                animation::rectangle(
-                    p[0] * 1e3,
-                    p[1] * 1e3,
-                    p[2],
-                    g.width_m * 1e3,
-                    g.height_m * 1e3,
-                )
-            })
-            .collect(),
-        bristles: model
-            .bristle_shapes(0.0, &r.y0)
-            .iter()
-            .map(|pts| pts.iter().map(|p| (p[0] * 1e3, p[1] * 1e3)).collect())
-            .collect(),
-        lower_mm: lower.value * 1e3,
-        upper_mm: upper.map(|u| u.value * 1e3),
-    };
-    let upper_side = model
-        .bristles
-        .iter()
-        .map(|b| b.side == Side::Upper)
-        .collect();
+    let poses = model.segment_states(0.0, &r.y0);
+    let frame = animation::frame_at(model, 0.0, &r.y0, &poses);
+    let upper_side = animation::upper_sides(model);
     Ok((frame, upper_side))
 }
 
