@@ -733,11 +733,16 @@ pub fn study_cmd(
         plot::line_svg(p, &title, &xl, &yl, &series)
     })?;
     eprintln!(
-        "optimize-study {kind}: Spearman {} on {} scored of {designs} designs; mean wall {:.2} s (reference) and {:.2} s (cheap){}; wrote {}/{kind}.{{json,svg}}",
+        "optimize-study {kind}: Spearman {} on {} scored of {designs} designs; mean wall {:.2} s (reference) and {:.2} s ({}){}; wrote {}/{kind}.{{json,svg}}",
         report.spearman.map(|r| format!("{r:.4}")).unwrap_or_else(|| "-".into()),
         report.scored,
         report.mean_wall_s.0,
         report.mean_wall_s.1,
+        if kind == "cycles" {
+            "the configured cycles, scaled from the long run"
+        } else {
+            "screening, measured"
+        },
         report.speedup.map(|s| format!(", speed-up {s:.2}x")).unwrap_or_default(),
         out.display()
     );

@@ -51,7 +51,9 @@ pub struct StudyReport {
     pub scored: usize,
     /// Spearman rank correlation between the two rankings.
     pub spearman: Option<f64>,
-    /// Mean wall time of the reference and the cheap evaluation, s.
+    /// Mean wall time of the reference and the cheap evaluation, s. In a cycle study
+    /// the second is not measured: it is the long run's time scaled to the
+    /// configured cycles (one run gives both rankings).
     pub mean_wall_s: (f64, f64),
     /// How much cheaper the cheap evaluation is (reference / cheap wall time).
     pub speedup: Option<f64>,
