@@ -2,8 +2,11 @@
 //! `configs/scenarios/gait-*.json` runs through the `foxtail` binary for two gait
 //! cycles, and the physical claim the paper makes about it is checked on the
 //! written summary and time series (travel per cycle, the direction of each phase,
-//! which bristles advance when). The thresholds are set by the physics the paper
-//! describes (a direction, a ratio, "nearly no travel"), not fitted to our output.
+//! which bristles advance when). The claim thresholds are set by the physics the
+//! paper describes (a direction, a ratio, "nearly no travel"), not fitted to our
+//! output; separately, each scenario's travel per cycle is pinned to its committed
+//! result (`results/gait-*/summary.json`) within the tolerance its convergence study
+//! supports (see `PIN_REL`), so a regression of 10 % fails.
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -42,6 +45,103 @@ impl Run {
             .iter()
             .map(|v| v.as_f64().unwrap() * 1e3)
             .collect()
+    }
+}
+
+// Convergence study behind the pins. Each scenario run for two cycles at its
+// default tolerances (rtol 1e-5; atol 1e-7 rad, 1e-9 m, 1e-5 rad/s, 1e-7 m/s) and
+// again with every tolerance halved:
+//
+//   ./target/ci/foxtail simulate configs/scenarios/gait-NAME.json \
+//     --set simulation.duration_s=4 --out /tmp/g-NAME
+//   ./target/ci/foxtail simulate configs/scenarios/gait-NAME.json \
+//     --set simulation.duration_s=4 --set simulation.rtol=5e-6 \
+//     --set simulation.atol_angle_rad=5e-8 --set simulation.atol_position_m=5e-10 \
+//     --set simulation.atol_rate_rad_s=5e-6 --set simulation.atol_velocity_m_s=5e-8 \
+//     --out /tmp/g-NAME-half
+//
+// travel per cycle, mm (cycle 1; cycle 2), and the relative change on halving:
+//
+//   scenario                   default                  half tolerance           change
+//   horizontal-force           4.889872; 4.928062       4.889872; 4.928063       4.8e-8; 1.0e-7
+//   horizontal-force-backward  -3.609972e-4;            -3.610029e-4;            1.6e-5; 1.5e-5
+//                              -3.838707e-4             -3.838649e-4             (5.8e-9 mm)
+//   vertical-force             0.3197233; 0.4512933     0.3197231; 0.4512945     6.4e-7; 2.7e-6
+//   pipe-height-uniform        4.263715e-5;             4.282683e-5;             4.4e-3; 1.0e-2
+//                              1.789406e-5              1.771774e-5              (1.9e-7 mm)
+//   pipe-height-graded         1.675205; 1.521836       1.675136; 1.521813       4.1e-5; 1.5e-5
+//   inchworm                   2.906405; 2.902985       2.906404; 2.902986       1.8e-7; 3.0e-7
+//   phase-difference           0.7831073; 0.7749861     0.7831073; 0.7749861     1.3e-8; 3.5e-8
+//   carangiform                3.541935; 3.556769       3.541929; 3.556766       1.7e-6; 6.3e-7
+//   inchworm-heavy             4.070532; 0.1396963      4.070511; 0.1396957      5.1e-6; 4.5e-6
+//
+// The largest change of a moving robot is the graded pipe's 4.1e-5 (a quarter
+// tolerance gives 1.675136, so it is the default run's error, not noise). The
+// default two-cycle runs match the committed three-cycle results to 3e-7 relative or
+// better, except the backward tap's second cycle: -3.839e-4 against -4.437e-4 mm
+// (6e-5 mm, 16 %; t = 4 s is the last sample of the one run and an interior one of
+// the other, which is the likely cause, not investigated further). So no relative pin below 10 % holds for the backward tap, and
+// it is pinned to an absolute bound. The uniform pipe's ~0.03 um is the residue of a
+// 2.3 mm excursion that comes back, at the integrator's rtol x excursion (2e-5 mm);
+// halving moves it 1 %, a quarter 0.2 %, but any solver change moves it, so it too
+// is pinned to an absolute bound that says "no travel", not to a relative tolerance.
+
+/// Relative tolerance of every pinned travel per cycle: 24x the largest change
+/// the convergence study above measured for a moving robot (graded pipe, 4.1e-5;
+/// 190x or more for the others), and 100x below the 10 % a regression must not hide.
+const PIN_REL: f64 = 1e-3;
+
+/// The committed travel per cycle of `gait-NAME` (three cycles), mm. The one place
+/// that names the pins' source, so it can be re-pointed.
+fn committed_travel_per_cycle_mm(name: &str) -> Vec<f64> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let file = root.join(format!("results/gait-{name}/summary.json"));
+    let summary: serde_json::Value = serde_json::from_slice(
+        &std::fs::read(&file).unwrap_or_else(|e| panic!("{}: {e}", file.display())),
+    )
+    .unwrap();
+    summary["travel_per_cycle_m"]
+        .as_array()
+        .expect("travel_per_cycle_m is a list")
+        .iter()
+        .map(|v| v.as_f64().unwrap() * 1e3)
+        .collect()
+}
+
+/// Each fresh cycle's travel equals the committed one within `PIN_REL`.
+fn assert_pinned(name: &str, run: &Run) {
+    let (fresh, committed) = (
+        run.travel_per_cycle_mm(),
+        committed_travel_per_cycle_mm(name),
+    );
+    assert!(
+        committed.len() >= fresh.len(),
+        "{name}: committed {committed:?}"
+    );
+    for (k, (f, c)) in fresh.iter().zip(&committed).enumerate() {
+        assert!(
+            (f - c).abs() <= PIN_REL * c.abs(),
+            "{name} cycle {}: {f} mm, committed {c} mm (tolerance {PIN_REL:e} relative)",
+            k + 1
+        );
+    }
+}
+
+/// Each fresh cycle's |travel|, and the committed one's, is below `bound_mm`: the
+/// pin of a scenario whose travel is ~0.
+fn assert_pinned_near_zero(name: &str, run: &Run, bound_mm: f64) {
+    let committed = committed_travel_per_cycle_mm(name);
+    for (what, cycles) in [
+        ("fresh", run.travel_per_cycle_mm()),
+        ("committed", committed),
+    ] {
+        for (k, c) in cycles.iter().enumerate() {
+            assert!(
+                c.abs() < bound_mm,
+                "{name} {what} cycle {}: {c} mm, bound {bound_mm} mm",
+                k + 1
+            );
+        }
     }
 }
 
@@ -112,19 +212,22 @@ fn horizontal_force_slides_forward_and_holds_backward() {
     let f: f64 = fwd.travel_per_cycle_mm().iter().sum();
     let b: f64 = back.travel_per_cycle_mm().iter().sum();
     for c in fwd.travel_per_cycle_mm() {
-        assert!(c > 1.0, "forward tap moves {c} mm per cycle");
+        assert!(c > 0.0, "forward tap moves {c} mm per cycle");
     }
     assert!(f >= 10.0 * b.abs(), "forward {f} mm vs backward {b} mm");
-    // the backward tap leaves the robot (nearly) where it was
-    assert!(b.abs() < 0.01, "backward travel {b} mm");
+    assert_pinned("horizontal-force", &fwd);
+    // the backward tap leaves the robot (nearly) where it was: under 1 um per cycle
+    // (committed -0.36 to -0.44 um; halving the tolerances moves it by 6e-6 um)
+    assert_pinned_near_zero("horizontal-force-backward", &back, 1e-3);
 }
 
 #[test]
 fn vertical_force_walks_forward_step_by_step() {
     let r = run_gait("vertical-force", 2);
     for c in r.travel_per_cycle_mm() {
-        assert!(c > 0.1, "cycle travel {c} mm");
+        assert!(c > 0.0, "cycle travel {c} mm");
     }
+    assert_pinned("vertical-force", &r);
     // step-wise: the body never slides back by more than a tenth of its travel
     let x = r.col("body_x_mm");
     let mut peak = f64::NEG_INFINITY;
@@ -157,9 +260,13 @@ fn pipe_height_change_needs_bristle_diversity() {
             "uniform cycle {c} mm"
         );
     }
+    // pinned: under 0.1 um per cycle (committed 0.043 and 0.018 um; halving the
+    // tolerances moves it by 0.0002 um)
+    assert_pinned_near_zero("pipe-height-uniform", &uniform, 1e-4);
     for c in graded.travel_per_cycle_mm() {
-        assert!(c > 0.5, "graded cycle {c} mm");
+        assert!(c > 0.0, "graded cycle {c} mm");
     }
+    assert_pinned("pipe-height-graded", &graded);
 }
 
 #[test]
@@ -168,8 +275,9 @@ fn inchworm_front_advances_on_extension_and_rear_on_contraction() {
     let travel = r.travel_per_cycle_mm();
     for &c in &travel {
         // forward every cycle, at most the 3 mm stroke
-        assert!(c > 1.0 && c < 3.0 + 1e-3, "cycle travel {c} mm");
+        assert!(c > 0.0 && c < 3.0 + 1e-3, "cycle travel {c} mm");
     }
+    assert_pinned("inchworm", &r);
     for k in 0..2 {
         let t0 = 2.0 * k as f64;
         let (front, rear) = ("L5_tip_x_mm", "L1_tip_x_mm");
@@ -199,16 +307,19 @@ fn phase_difference_advances_on_spreading_and_retreats_less_on_return() {
         let retreat = r.at("main_x_mm", t0 + 2.0) - r.at("main_x_mm", t0 + 1.0);
         assert!(advance > 0.0, "spreading moved {advance} mm");
         assert!(retreat < 0.0, "returning moved {retreat} mm");
-        assert!(advance + retreat > 0.2, "net {} mm", advance + retreat);
+        // "retreats slightly": less than it advanced
+        assert!(advance + retreat > 0.0, "net {} mm", advance + retreat);
     }
+    assert_pinned("phase-difference", &r);
 }
 
 #[test]
 fn carangiform_travels_forward_under_the_travelling_bend() {
     let r = run_gait("carangiform", 2);
     for c in r.travel_per_cycle_mm() {
-        assert!(c > 1.0, "cycle travel {c} mm");
+        assert!(c > 0.0, "cycle travel {c} mm");
     }
+    assert_pinned("carangiform", &r);
     // continuous: the body is ahead of where it was half a cycle earlier, all along
     let ts = r.col("t_s").to_vec();
     for &t in ts.iter().filter(|&&t| t >= 1.0) {
@@ -239,13 +350,31 @@ fn heavy_inchworm_still_walks_but_tilts_and_travels_less() {
         max_tilt(&heavy),
         max_tilt(&light)
     );
+    // the paper's claims: it still walks forward, and travels less than the light one
+    // (the paper says about half; this model gives 0.048 per steady cycle, a
+    // difference the report states, so "half" is not asserted)
+    for &c in &th {
+        assert!(
+            c > 0.0,
+            "the heavy robot must still move forward: {th:?} mm"
+        );
+    }
     assert!(
-        th[1] > 0.05,
-        "the heavy robot must still move forward: {th:?} mm"
-    );
-    assert!(
-        ratio < 0.5,
+        ratio < 1.0,
         "heavy travels {ratio} x the light one per cycle"
+    );
+    // what the model gives, pinned: both robots' cycles, and the steady-cycle ratio
+    // (a ratio of two pinned travels, so within twice their tolerance)
+    assert_pinned("inchworm-heavy", &heavy);
+    assert_pinned("inchworm", &light);
+    let (cl, ch) = (
+        committed_travel_per_cycle_mm("inchworm"),
+        committed_travel_per_cycle_mm("inchworm-heavy"),
+    );
+    let committed_ratio = ch[1] / cl[1];
+    assert!(
+        (ratio - committed_ratio).abs() <= 2.0 * PIN_REL * committed_ratio,
+        "second-cycle ratio {ratio}, committed {committed_ratio}"
     );
     assert!(
         max_tilt(&heavy) > 10.0 && max_tilt(&heavy) > 5.0 * max_tilt(&light),
@@ -278,7 +407,9 @@ fn heavy_inchworm_still_walks_but_tilts_and_travels_less() {
 
 #[test]
 fn gait_travel_is_converged_in_the_tolerances() {
-    // Halving every tolerance changes the inchworm's travel per cycle by under 1 %.
+    // Halving every tolerance changes the inchworm's travel per cycle by well under
+    // the pins' tolerance (measured 1.8e-7; see the study above `PIN_REL`), the
+    // premise of pinning to committed results.
     let base = run_gait_with("inchworm", 1, &[], "inchworm-tol-base");
     let tight = run_gait_with(
         "inchworm",
@@ -296,5 +427,5 @@ fn gait_travel_is_converged_in_the_tolerances() {
         base.travel_per_cycle_mm()[0],
         tight.travel_per_cycle_mm()[0],
     );
-    assert!((a - b).abs() < 0.01 * b.abs(), "{a} mm vs {b} mm");
+    assert!((a - b).abs() < PIN_REL / 3.0 * b.abs(), "{a} mm vs {b} mm");
 }
