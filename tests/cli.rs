@@ -428,3 +428,26 @@ fn simulate_bad_input_names_the_field_and_exits_2() {
         );
     }
 }
+
+#[test]
+fn simulate_rejects_a_sample_count_that_cannot_fit() {
+    // 4 s at 1e-12 s would keep 4e12 samples in memory: refused at validation,
+    // before anything is allocated, with the interval that would fit.
+    let dir = tempdir("simsamples");
+    let out = foxtail(&[
+        "simulate",
+        "configs/scenarios/backward-drag-13.9.json",
+        "--out",
+        dir.to_str().unwrap(),
+        "--set",
+        "simulation.sample_interval_s=1e-12",
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("simulation.sample_interval_s"), "{err}");
+    assert!(err.contains("4000000000001 samples"), "{err}");
+    assert!(err.contains("at least 4.1e-6 s"), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "one message: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(!dir.join("summary.json").exists());
+}

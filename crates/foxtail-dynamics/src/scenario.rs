@@ -208,7 +208,8 @@ pub struct SteadySlideStop {
 pub struct SimulationConfig {
     /// Simulated time, s (an upper bound when a stop condition is given).
     pub duration_s: f64,
-    /// Output sample interval, s.
+    /// Output sample interval, s. `duration_s / sample_interval_s + 1` samples (every
+    /// one kept in memory with its full state) may not exceed [`MAX_SAMPLES`].
     pub sample_interval_s: f64,
     /// Relative tolerance (default 1e-5).
     #[serde(default = "rtol")]
@@ -331,6 +332,42 @@ fn damping() -> DampingModel {
 }
 fn gravity() -> f64 {
     foxtail_model::STANDARD_GRAVITY_M_S2
+}
+
+/// Most output samples one run may ask for. Every sample is kept in memory with the
+/// full state (about 2 kB for a twelve-bristle robot of ten links each), so this is
+/// about 2 GB at worst; the committed scenarios ask for at most 2,401, and a finer
+/// interval would otherwise allocate until the process aborts.
+pub const MAX_SAMPLES: usize = 1_000_000;
+
+/// Reject a sample interval whose sample count (t = 0 included) exceeds
+/// [`MAX_SAMPLES`], naming the interval that would fit.
+fn check_sample_count(duration_s: f64, interval_s: f64) -> Result<(), DynamicsError> {
+    let samples = (duration_s / interval_s).floor() + 1.0;
+    if samples <= MAX_SAMPLES as f64 {
+        return Ok(());
+    }
+    Err(bad(
+        "simulation.sample_interval_s",
+        format!(
+            "{interval_s:e} s over simulation.duration_s = {duration_s} s asks for {samples:.0} \
+             samples, more than the limit of {MAX_SAMPLES} (every sample is kept in memory); \
+             set simulation.sample_interval_s to at least {} s, or shorten simulation.duration_s",
+            round_up_2_digits(duration_s / (MAX_SAMPLES - 1) as f64)
+        ),
+    ))
+}
+
+/// `x > 0` rounded up to two significant digits, written as `d.de-N`.
+fn round_up_2_digits(x: f64) -> String {
+    let mut exp = x.log10().floor() as i32;
+    // the slack keeps 2.5e-6 (25.000000000000004 in units of 1e-7) at 2.5e-6
+    let mut digits = ((x / 10f64.powi(exp - 1)) * (1.0 - 1e-12)).ceil() as u32;
+    if digits >= 100 {
+        digits = 10;
+        exp += 1;
+    }
+    format!("{}.{}e{exp}", digits / 10, digits % 10)
 }
 
 fn bad(field: impl Into<String>, reason: impl Into<String>) -> DynamicsError {
@@ -519,6 +556,7 @@ impl Scenario {
         let sim = &self.simulation;
         positive("simulation.duration_s".into(), sim.duration_s)?;
         positive("simulation.sample_interval_s".into(), sim.sample_interval_s)?;
+        check_sample_count(sim.duration_s, sim.sample_interval_s)?;
         if !(sim.rtol > 1e-13 && sim.rtol < 0.1) {
             return Err(bad(
                 "simulation.rtol",
@@ -821,5 +859,28 @@ mod tests {
             seen += 1;
         }
         assert!(seen >= 20, "only {seen} scenarios found");
+    }
+
+    /// The interval the sample-count message suggests fits, and the one below it does not.
+    #[test]
+    fn the_suggested_sample_interval_fits() {
+        for duration_s in [4.0, 0.03, 1.0, 9.99, 123.0] {
+            let err = check_sample_count(duration_s, 1e-12)
+                .unwrap_err()
+                .to_string();
+            let suggested: f64 = err
+                .split("at least ")
+                .nth(1)
+                .and_then(|r| r.split(' ').next())
+                .unwrap()
+                .parse()
+                .unwrap();
+            assert!(check_sample_count(duration_s, suggested).is_ok(), "{err}");
+            let tight = duration_s / MAX_SAMPLES as f64;
+            assert!(check_sample_count(duration_s, tight * 0.999).is_err());
+        }
+        assert_eq!(round_up_2_digits(4.000004e-6), "4.1e-6");
+        assert_eq!(round_up_2_digits(9.95e-3), "1.0e-2");
+        assert_eq!(round_up_2_digits(2.5e-6), "2.5e-6");
     }
 }

@@ -11,7 +11,7 @@ use crate::iteration::BlockIteration;
 use crate::jacobian::StructuredJacobian;
 use crate::model::{Model, TipForces, Workspace};
 use crate::radau::{integrate, Control, IntegrationStats, OdeSystem, RadauSettings};
-use crate::scenario::{SimulationConfig, SteadySlideStop};
+use crate::scenario::{SimulationConfig, SteadySlideStop, MAX_SAMPLES};
 use crate::DynamicsError;
 
 /// The equations of motion as an ODE.
@@ -268,8 +268,11 @@ pub fn simulate(
         .filter(|t| *t <= sim.duration_s)
         .collect();
     let mut ode = RobotOde::new(model);
-    let mut samples = Vec::with_capacity(times.len());
-    let mut states = Vec::with_capacity(times.len());
+    // Scenario validation bounds the count by MAX_SAMPLES; the cap keeps an
+    // unvalidated config from reserving more than that up front.
+    let reserve = times.len().min(MAX_SAMPLES);
+    let mut samples = Vec::with_capacity(reserve);
+    let mut states = Vec::with_capacity(reserve);
     let mut probe = RobotOde::new(model);
     let stop: Option<SteadySlideStop> = sim.stop_on_steady_slide.clone();
     let mut sliding_since: Option<f64> = None;
