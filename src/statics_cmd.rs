@@ -294,16 +294,87 @@ fn parse_param(name: &str) -> anyhow::Result<SweepParam> {
     })
 }
 
+/// How a range was written on the command line, for its messages.
+#[derive(Clone, Copy)]
+enum RangeSource<'a> {
+    /// fr-sweep's `--param NAME --from A --to B --steps K`.
+    Sweep,
+    /// fr-map's `--x`/`--y NAME:A:B:K`, with the flag.
+    Axis(&'a str),
+}
+
+impl RangeSource<'_> {
+    fn flag(&self) -> &str {
+        match self {
+            RangeSource::Sweep => "--from/--to/--steps",
+            RangeSource::Axis(flag) => flag,
+        }
+    }
+
+    /// The range as the user would write it with `k` steps.
+    fn spell(&self, param: SweepParam, a: f64, b: f64, k: usize) -> String {
+        match self {
+            RangeSource::Sweep => {
+                format!("--param {} --from {a} --to {b} --steps {k}", param.name())
+            }
+            RangeSource::Axis(flag) => format!("{flag} {}:{a}:{b}:{k}", param.name()),
+        }
+    }
+
+    /// The names of the step count less one and of the span, as the user writes them.
+    fn rule(&self) -> (&'static str, &'static str) {
+        match self {
+            RangeSource::Sweep => ("steps - 1", "|to - from|"),
+            RangeSource::Axis(_) => ("STEPS - 1", "|TO - FROM|"),
+        }
+    }
+
+    /// Just the step count, as the user would write it.
+    fn spell_steps(&self, param: SweepParam, a: f64, b: f64, k: usize) -> String {
+        match self {
+            RangeSource::Sweep => format!("--steps {k}"),
+            RangeSource::Axis(_) => format!("{}:{a}:{b}:{k}", param.name()),
+        }
+    }
+}
+
+/// The step counts nearest `k` (below, above) whose values from `a` to `b` are all
+/// integers: those with `k - 1` dividing `|b - a|`. Integer end points assumed.
+fn integer_step_counts(a: f64, b: f64, k: usize) -> (Option<usize>, Option<usize>) {
+    let span = (b - a).abs();
+    // divisors by trial up to sqrt(span); beyond 1e14 links only the trivial ones
+    let divisors: Vec<u64> = if span <= 1e14 {
+        let n = span as u64;
+        let mut d: Vec<u64> = (1..)
+            .take_while(|i| i * i <= n)
+            .filter(|i| n % i == 0)
+            .flat_map(|i| [i, n / i])
+            .collect();
+        d.sort_unstable();
+        d.dedup();
+        d
+    } else {
+        vec![1]
+    };
+    let counts = divisors.iter().map(|d| *d as usize + 1);
+    (
+        counts.clone().filter(|s| *s < k).max(),
+        counts.filter(|s| *s > k).min(),
+    )
+}
+
 /// Check that a range of a parameter gives valid configs (endpoints suffice: the
-/// constraints are intervals).
+/// constraints are intervals), and that an integer parameter's values are all
+/// integers (`n_links` from 1 to 10 in 5 steps would give 3.25).
 fn validate_range(
     base: &BristleSetupConfig,
     param: SweepParam,
     a: f64,
     b: f64,
     steps: usize,
-    flag: &str,
+    source: RangeSource,
 ) -> anyhow::Result<()> {
+    let flag = source.flag();
     if steps == 0 {
         return Err(UsageError(format!("{flag}: the number of steps must be >= 1")).into());
     }
@@ -334,6 +405,26 @@ fn validate_range(
         param.apply(&mut c, v);
         c.resolve()
             .map_err(|e| UsageError(format!("{flag}: {} = {v}: {e}", param.name())))?;
+    }
+    if let Some((i, v)) = param.first_non_integer(&linspace(a, b, steps)) {
+        let (below, above) = integer_step_counts(a, b, steps);
+        let spell = |k| source.spell_steps(param, a, b, k);
+        let every = (b - a).abs() as usize + 1;
+        let mut fix = below.map(spell).into_iter().chain(above.map(spell));
+        let first = fix.next().unwrap_or_else(|| spell(every));
+        let or = fix.next().map(|s| format!(" or {s}")).unwrap_or_default();
+        return Err(UsageError(format!(
+            "{}: {} takes whole numbers, but value {} of {steps} is {v}; use {first}{or} \
+             ({} must divide {} = {}; {} gives every integer from {a} to {b})",
+            source.spell(param, a, b, steps),
+            param.name(),
+            i + 1,
+            source.rule().0,
+            source.rule().1,
+            (b - a).abs(),
+            spell(every),
+        ))
+        .into());
     }
     Ok(())
 }
@@ -379,7 +470,7 @@ pub fn fr_sweep(
 ) -> anyhow::Result<()> {
     let loaded = load_common(common)?;
     let param = parse_param(param)?;
-    validate_range(&loaded.setup, param, from, to, steps, "--from/--to/--steps")?;
+    validate_range(&loaded.setup, param, from, to, steps, RangeSource::Sweep)?;
     let spec = height_spec(height)?;
     let values = linspace(from, to, steps);
     let bar = progress(values.len() as u64, &format!("fr-sweep {}", param.name()));
@@ -516,7 +607,7 @@ fn parse_axis(
             parts[3]
         ))
     })?;
-    validate_range(base, param, a, b, k, flag)?;
+    validate_range(base, param, a, b, k, RangeSource::Axis(flag))?;
     Ok((param, linspace(a, b, k)))
 }
 

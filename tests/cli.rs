@@ -451,3 +451,50 @@ fn simulate_rejects_a_sample_count_that_cannot_fit() {
     assert!(!err.contains("panicked"), "{err}");
     assert!(!dir.join("summary.json").exists());
 }
+
+#[test]
+fn integer_sweeps_refuse_non_integer_interior_values() {
+    // 1 to 10 in 5 steps is 1, 3.25, ...: refused, not rounded, with step counts that work
+    let out = foxtail(&[
+        "fr-sweep", "--param", "n_links", "--from", "1", "--to", "10", "--steps", "5", "--json",
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    for needle in [
+        "--param n_links",
+        "--steps 5",
+        "3.25",
+        "--steps 4",
+        "--steps 10",
+    ] {
+        assert!(
+            err.contains(needle),
+            "message `{err}` does not name `{needle}`"
+        );
+    }
+    assert_eq!(err.trim().lines().count(), 1, "one message: {err}");
+    assert_usage_error(
+        &[
+            "fr-map",
+            "--x",
+            "theta_ref_deg:10:30:2",
+            "--y",
+            "n_links:2:7:3",
+            "--out",
+            tempdir("mapnlinks").to_str().unwrap(),
+        ],
+        "--y n_links:2:7:3",
+    );
+    assert_usage_error(
+        &[
+            "fr-map",
+            "--x",
+            "n_links:1:10:5",
+            "--y",
+            "mu_k:0.2:0.4:2",
+            "--out",
+            tempdir("mapnlinks").to_str().unwrap(),
+        ],
+        "n_links:1:10:4",
+    );
+}

@@ -93,7 +93,23 @@ impl SweepParam {
         }
     }
 
+    /// The first of `values` (index and value) that an integer parameter cannot take,
+    /// or `None`. Callers check a sweep's values with this before running it, since
+    /// [`SweepParam::apply`] rounds.
+    pub fn first_non_integer(self, values: &[f64]) -> Option<(usize, f64)> {
+        if !self.is_integer() {
+            return None;
+        }
+        values
+            .iter()
+            .copied()
+            .enumerate()
+            .find(|(_, v)| v.fract() != 0.0)
+    }
+
     /// Write `value` into a config (no-op for the height, which is not a config field).
+    /// `n_links` is rounded to the nearest integer: reject non-integer values first
+    /// with [`SweepParam::first_non_integer`].
     pub fn apply(self, cfg: &mut BristleSetupConfig, value: f64) {
         match self {
             SweepParam::HeightMm => {}
@@ -421,5 +437,28 @@ pub fn force_ratio_map(
         xs: xs.to_vec(),
         ys: ys.to_vec(),
         points: rows.into_iter().flatten().collect(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// linspace hits integers exactly where steps - 1 divides the range, so an
+    /// integer parameter's values can be checked without a tolerance.
+    #[test]
+    fn non_integer_link_counts_are_found() {
+        let p = SweepParam::NLinks;
+        assert_eq!(p.first_non_integer(&linspace(1.0, 10.0, 4)), None);
+        assert_eq!(p.first_non_integer(&linspace(1.0, 10.0, 10)), None);
+        assert_eq!(p.first_non_integer(&linspace(10.0, 1.0, 4)), None);
+        assert_eq!(
+            p.first_non_integer(&linspace(1.0, 10.0, 5)),
+            Some((1, 3.25))
+        );
+        assert_eq!(
+            SweepParam::LengthMm.first_non_integer(&linspace(1.0, 10.0, 5)),
+            None
+        );
     }
 }
