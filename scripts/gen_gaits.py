@@ -17,11 +17,11 @@ GAMMA_MM_S = 0.1   # friction regularisation, see GAMMA_TEXT
 ROUNDING = 0.2     # C1 rounding of the friction law's corners, see GAMMA_TEXT
 GAMMA_TEXT = (
     " Friction regularisation (choice, differs from Table 1): characteristic velocity "
-    "0.1 mm/s instead of 0.001 mm/s, and the corners of sat() rounded over +-20 %% of it "
+    "0.1 mm/s instead of 0.001 mm/s, and the corners of sat() rounded over +-20 % of it "
     "(contact.friction_corner_rounding = 0.2). With Table 1's value a tip decelerating to "
     "stick rides the corner |v| = gamma and the integrator's steps collapse to 1e-8 s (a 2 s "
     "inchworm cycle did not finish in 200 s). Measured effect on the answer: the inchworm "
-    "travels 2.906 mm per cycle at 0.1 mm/s and 2.954 mm at 0.01 mm/s (1.6 %%); the "
+    "travels 2.906 mm per cycle at 0.1 mm/s and 2.954 mm at 0.01 mm/s (1.6 %); the "
     "horizontal tap 4.890 mm at 0.1 mm/s and 4.888 mm at Table 1's 0.001 mm/s. Both "
     "values are editable here.")
 MATERIAL = {"name": "PLA", "density_kg_m3": 1240.0, "youngs_modulus_mpa": 3500.0,
