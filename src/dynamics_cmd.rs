@@ -12,8 +12,8 @@ use indicatif::{ProgressBar, ProgressStyle};
 use plotters::style::RGBColor;
 use serde_json::{json, Value};
 
-use crate::animation;
 use crate::output::{write_atomic, write_figure, write_json};
+use crate::plot::animation;
 use crate::plot::{self, series_color, Series};
 use crate::UsageError;
 

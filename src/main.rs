@@ -3,13 +3,11 @@
 //! The CLI only parses, runs and writes: the physics lives in `foxtail-model` and
 //! `foxtail-statics`.
 
-mod animation;
 mod config;
 mod dynamics_cmd;
 mod optimize_cmd;
 mod output;
 mod plot;
-mod robot_figure;
 mod statics_cmd;
 
 use std::path::PathBuf;

@@ -20,10 +20,10 @@ use indicatif::{ProgressBar, ProgressStyle};
 use plotters::style::RGBColor;
 use serde_json::{json, Value};
 
-use crate::animation::{self, Frame};
 use crate::output::{write_atomic, write_figure, write_json};
+use crate::plot::animation::{self, Frame};
+use crate::plot::robot::{panels_svg, Panel};
 use crate::plot::{self, series_color, Series};
-use crate::robot_figure::{panels_svg, Panel};
 use crate::UsageError;
 
 /// The bundled default optimisation config.

@@ -4,7 +4,7 @@
 
 use std::fmt::Write as _;
 
-use crate::animation::Frame;
+use super::animation::Frame;
 
 /// One panel: a label and the robot's shape.
 pub struct Panel {

@@ -1,0 +1,441 @@
+//! Line plots with linear axes: one panel ([`line_svg`]), stacked panels sharing
+//! the x axis ([`stacked_svg`]) and two panels, linear over log10 ([`two_panel_svg`]).
+
+use std::path::Path;
+
+use anyhow::{anyhow, Result};
+use plotters::coord::Shift;
+use plotters::element::DashedPathElement;
+use plotters::prelude::*;
+
+use super::{
+    draw_centered_note, draw_err, draw_legend, draw_no_data, draw_runs, font, format_log_label,
+    linear, padded_log_range, padded_range, render_by_extension, runs, series_extent, to_log,
+    Bounds, Extent, Figure, LogAxis, Series, MARKER_COLOR,
+};
+
+/// Size of the single-panel line-plot figure, in pixels.
+const LINE_SIZE: (u32, u32) = (1000, 650);
+/// Size of the two-panel figure, in pixels.
+const TWO_PANEL_SIZE: (u32, u32) = (1000, 800);
+/// Height of one panel of the stacked figure, in pixels.
+const STACKED_PANEL_HEIGHT: u32 = 330;
+
+/// Two stacked panels sharing the x axis: the top panel linear y (e.g. normal
+/// forces), the bottom panel log10 y (e.g. force ratio). Vertical markers (x
+/// values with a text label) are drawn across both panels as thin grey dashed
+/// lines. Points with non-positive y are skipped on the log panel.
+///
+/// The extension of `path` picks the backend: PNG for `.png`, SVG otherwise.
+///
+/// Non-finite points (and non-positive ones on the log panel) break the line
+/// rather than being bridged. If neither panel has any drawable point the figure
+/// only carries a "no data" caption.
+#[allow(clippy::too_many_arguments)]
+pub fn two_panel_svg(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    top_y_label: &str,
+    top: &[Series],
+    bottom_y_label: &str,
+    bottom: &[Series],
+    markers: &[(f64, String)],
+) -> Result<()> {
+    let figure = TwoPanel {
+        title,
+        x_label,
+        top_y_label,
+        top,
+        bottom_y_label,
+        bottom,
+        markers,
+    };
+    render_by_extension(path, TWO_PANEL_SIZE, &figure)
+}
+
+/// Simple single-panel line plot (linear axes).
+///
+/// The extension of `path` picks the backend: PNG for `.png`, SVG otherwise.
+///
+/// Non-finite points break the line; a series without drawable points is left
+/// out, and a plot with no drawable points at all carries a "no data" caption.
+pub fn line_svg(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[Series],
+) -> Result<()> {
+    let figure = LinePlot {
+        title,
+        x_label,
+        y_label,
+        series,
+    };
+    render_by_extension(path, LINE_SIZE, &figure)
+}
+
+/// Stacked line-plot panels sharing the x axis (one per `(title, y label, series)`):
+/// the layout of the paper's multi-graph result figures (e.g. figure 27).
+///
+/// The extension of `path` picks the backend: PNG for `.png`, SVG otherwise.
+pub fn stacked_svg(
+    path: &Path,
+    x_label: &str,
+    panels: &[(String, String, Vec<Series>)],
+) -> Result<()> {
+    let n = panels.len().max(1);
+    let height = u32::try_from(n)
+        .ok()
+        .and_then(|n| n.checked_mul(STACKED_PANEL_HEIGHT))
+        .ok_or_else(|| anyhow!("{n} stacked panels are too many to draw"))?;
+    render_by_extension(path, (LINE_SIZE.0, height), &Stacked { x_label, panels })
+}
+
+/// Arguments of [`line_svg`].
+struct LinePlot<'a> {
+    title: &'a str,
+    x_label: &'a str,
+    y_label: &'a str,
+    series: &'a [Series],
+}
+
+impl Figure for LinePlot<'_> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()> {
+        draw_line_plot(root, self.title, self.x_label, self.y_label, self.series)
+    }
+}
+
+/// Arguments of [`stacked_svg`].
+struct Stacked<'a> {
+    x_label: &'a str,
+    panels: &'a [(String, String, Vec<Series>)],
+}
+
+impl Figure for Stacked<'_> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()> {
+        let n = self.panels.len().max(1);
+        root.fill(&WHITE).map_err(draw_err)?;
+        for (area, (title, y_label, series)) in root.split_evenly((n, 1)).iter().zip(self.panels) {
+            draw_line_plot(area, title, self.x_label, y_label, series)?;
+        }
+        Ok(())
+    }
+}
+
+/// Arguments of [`two_panel_svg`].
+struct TwoPanel<'a> {
+    title: &'a str,
+    x_label: &'a str,
+    top_y_label: &'a str,
+    top: &'a [Series],
+    bottom_y_label: &'a str,
+    bottom: &'a [Series],
+    markers: &'a [(f64, String)],
+}
+
+impl Figure for TwoPanel<'_> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()> {
+        draw_two_panel(
+            root,
+            self.title,
+            self.x_label,
+            self.top_y_label,
+            self.top,
+            self.bottom_y_label,
+            self.bottom,
+            self.markers,
+        )
+    }
+}
+
+// ---------------------------------------------------------------------------
+// Line plot
+// ---------------------------------------------------------------------------
+
+fn draw_line_plot<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[Series],
+) -> Result<()> {
+    let (ex, ey) = series_extent(series, linear);
+    if ex.get().is_none() {
+        return draw_no_data(root, title);
+    }
+    root.fill(&WHITE).map_err(draw_err)?;
+    let xr = padded_range(ex.get(), 0.0)?;
+    let yr = padded_range(ey.get(), 0.05)?;
+    let bounds = Bounds::new(&xr, &yr);
+    let mut chart = ChartBuilder::on(root)
+        .caption(title, font(22.0))
+        .margin(15)
+        .x_label_area_size(50)
+        .y_label_area_size(80)
+        .build_cartesian_2d(xr, yr)
+        .map_err(draw_err)?;
+    chart
+        .configure_mesh()
+        .x_desc(x_label)
+        .y_desc(y_label)
+        .label_style(font(14.0))
+        .axis_desc_style(font(16.0))
+        .light_line_style(WHITE.mix(0.0))
+        .bold_line_style(BLACK.mix(0.12))
+        .draw()
+        .map_err(draw_err)?;
+    let mut any_label = false;
+    for s in series {
+        any_label |= draw_runs(&mut chart, s, runs(&s.points, linear), &bounds)?;
+    }
+    if any_label {
+        draw_legend(&mut chart)?;
+    }
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------
+// Two stacked panels
+// ---------------------------------------------------------------------------
+
+#[allow(clippy::too_many_arguments)]
+fn draw_two_panel<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+    x_label: &str,
+    top_y_label: &str,
+    top: &[Series],
+    bottom_y_label: &str,
+    bottom: &[Series],
+    markers: &[(f64, String)],
+) -> Result<()> {
+    let (tx, ty) = series_extent(top, linear);
+    let (bx, by) = series_extent(bottom, to_log);
+    if tx.get().is_none() && bx.get().is_none() {
+        return draw_no_data(root, title);
+    }
+    root.fill(&WHITE).map_err(draw_err)?;
+    let area = root.titled(title, font(22.0)).map_err(draw_err)?;
+
+    let mut ex = Extent::default();
+    for (lo, hi) in [tx.get(), bx.get()].into_iter().flatten() {
+        ex.add(lo);
+        ex.add(hi);
+    }
+    let markers: Vec<(f64, &str)> = markers
+        .iter()
+        .filter(|(x, _)| x.is_finite())
+        .map(|(x, l)| (*x, l.as_str()))
+        .collect();
+    for (x, _) in &markers {
+        ex.add(*x);
+    }
+    let xr = padded_range(ex.get(), 0.0)?;
+    let top_yr = padded_range(ty.get(), 0.05)?;
+    let bot_yr = padded_log_range(by.get(), 0.05)?;
+
+    let (_, h) = area.dim_in_pixel();
+    let (top_area, bot_area) = area.split_vertically((h as f64 * 0.47) as i32);
+    let y_area = 85;
+    let right = 20;
+
+    // Top panel: linear y, no x tick labels (shared with the bottom panel).
+    let mut top_chart = ChartBuilder::on(&top_area)
+        .margin_top(25)
+        .margin_right(right)
+        .margin_left(10)
+        .margin_bottom(5)
+        .x_label_area_size(0)
+        .y_label_area_size(y_area)
+        .build_cartesian_2d(xr.clone(), top_yr.clone())
+        .map_err(draw_err)?;
+    top_chart
+        .configure_mesh()
+        .y_desc(top_y_label)
+        .label_style(font(14.0))
+        .axis_desc_style(font(16.0))
+        .light_line_style(WHITE.mix(0.0))
+        .bold_line_style(BLACK.mix(0.12))
+        .draw()
+        .map_err(draw_err)?;
+    // Frame the panel (the x axis line is otherwise missing without a label area).
+    top_chart
+        .draw_series(std::iter::once(Rectangle::new(
+            [(xr.start, top_yr.start), (xr.end, top_yr.end)],
+            BLACK.stroke_width(1),
+        )))
+        .map_err(draw_err)?;
+
+    // Bottom panel: log10 y (stored in log space, labelled in original units).
+    let mut bot_chart = ChartBuilder::on(&bot_area)
+        .margin_top(5)
+        .margin_right(right)
+        .margin_left(10)
+        .margin_bottom(10)
+        .x_label_area_size(50)
+        .y_label_area_size(y_area)
+        .build_cartesian_2d(xr.clone(), LogAxis::new(bot_yr.clone()))
+        .map_err(draw_err)?;
+    bot_chart
+        .configure_mesh()
+        .x_desc(x_label)
+        .y_desc(bottom_y_label)
+        .y_label_formatter(&|v: &f64| format_log_label(*v))
+        .label_style(font(14.0))
+        .axis_desc_style(font(16.0))
+        .light_line_style(BLACK.mix(0.05))
+        .bold_line_style(BLACK.mix(0.12))
+        .draw()
+        .map_err(draw_err)?;
+
+    // Markers across both panels.
+    let marker_style = MARKER_COLOR.stroke_width(1);
+    for (i, (x, label)) in markers.iter().enumerate() {
+        top_chart
+            .draw_series(std::iter::once(DashedPathElement::new(
+                vec![(*x, top_yr.start), (*x, top_yr.end)],
+                6,
+                4,
+                marker_style,
+            )))
+            .map_err(draw_err)?;
+        bot_chart
+            .draw_series(std::iter::once(DashedPathElement::new(
+                vec![(*x, bot_yr.start), (*x, bot_yr.end)],
+                6,
+                4,
+                marker_style,
+            )))
+            .map_err(draw_err)?;
+        if !label.is_empty() {
+            let dy = -20 + 13 * (i % 2) as i32;
+            top_chart
+                .draw_series(std::iter::once(
+                    EmptyElement::at((*x, top_yr.end))
+                        + Text::new(label.to_string(), (3, dy), font(12.0).color(&MARKER_COLOR)),
+                ))
+                .map_err(draw_err)?;
+        }
+    }
+
+    // Data.
+    let top_bounds = Bounds::new(&xr, &top_yr);
+    let mut top_label = false;
+    for s in top {
+        top_label |= draw_runs(&mut top_chart, s, runs(&s.points, linear), &top_bounds)?;
+    }
+    if ty.get().is_none() {
+        draw_centered_note(&top_chart.plotting_area().strip_coord_spec(), "no data")?;
+    }
+    if top_label {
+        draw_legend(&mut top_chart)?;
+    }
+
+    let bot_bounds = Bounds::new(&xr, &bot_yr);
+    let mut bot_label = false;
+    for s in bottom {
+        bot_label |= draw_runs(&mut bot_chart, s, runs(&s.points, to_log), &bot_bounds)?;
+    }
+    if by.get().is_none() {
+        draw_centered_note(&bot_chart.plotting_area().strip_coord_spec(), "no data")?;
+    }
+    if bot_label {
+        draw_legend(&mut bot_chart)?;
+    }
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------
+// Tests
+// ---------------------------------------------------------------------------
+
+#[cfg(test)]
+mod tests {
+    use super::super::test_support::{assert_nonempty, out_dir, series};
+    use super::*;
+
+    #[test]
+    fn line_plot_with_nan_and_empty() {
+        let dir = out_dir("line");
+        let pts: Vec<(f64, f64)> = (0..50)
+            .map(|i| {
+                let x = f64::from(i) * 0.1;
+                (x, if i == 20 { f64::NAN } else { x.sin() })
+            })
+            .collect();
+        let s = [
+            series("sin", pts, BLUE, false),
+            series("flat", vec![(0.0, 0.5), (5.0, 0.5)], RED, true),
+            series("", vec![(f64::NAN, 1.0)], GREEN, false),
+        ];
+        let p = dir.join("line.svg");
+        line_svg(&p, "Line plot", "x", "y", &s).expect("line plot");
+        assert_nonempty(&p);
+
+        let p = dir.join("empty.svg");
+        line_svg(&p, "Empty", "x", "y", &[]).expect("empty line plot");
+        assert_nonempty(&p);
+        let text = std::fs::read_to_string(&p).expect("read svg");
+        assert!(text.contains("no data"));
+
+        let p = dir.join("constant.svg");
+        line_svg(
+            &p,
+            "Single point",
+            "x",
+            "y",
+            &[series("one", vec![(2.0, 3.0)], BLUE, false)],
+        )
+        .expect("single point plot");
+        assert_nonempty(&p);
+    }
+
+    #[test]
+    fn two_panel_figure() {
+        let dir = out_dir("two-panel");
+        let top = [
+            series(
+                "N1",
+                (0..100)
+                    .map(|i| (f64::from(i), f64::from(i).sqrt()))
+                    .collect(),
+                BLUE,
+                false,
+            ),
+            series("N2", vec![(0.0, 2.0), (99.0, 2.0)], RED, true),
+        ];
+        let bottom = [series(
+            "ratio",
+            (0..100)
+                .map(|i| {
+                    (
+                        f64::from(i),
+                        if i % 17 == 0 { 0.0 } else { 1.05f64.powi(i) },
+                    )
+                })
+                .collect(),
+            BLACK,
+            false,
+        )];
+        let markers = vec![(30.0, "slip".to_string()), (70.0, "lift-off".to_string())];
+        let p = dir.join("two.svg");
+        two_panel_svg(
+            &p, "Forces", "t (s)", "N (mN)", &top, "ratio", &bottom, &markers,
+        )
+        .expect("two panel");
+        assert_nonempty(&p);
+
+        // Empty bottom panel, all-equal top panel.
+        let p = dir.join("two-partial.svg");
+        let flat = [series("c", vec![(0.0, 1.0), (1.0, 1.0)], BLUE, false)];
+        let neg = [series("neg", vec![(0.0, -1.0), (1.0, 0.0)], RED, false)];
+        two_panel_svg(&p, "Partial", "x", "a", &flat, "b", &neg, &[]).expect("partial");
+        assert_nonempty(&p);
+
+        let p = dir.join("two-empty.svg");
+        two_panel_svg(&p, "Empty", "x", "a", &[], "b", &[], &markers).expect("empty");
+        assert_nonempty(&p);
+    }
+}
