@@ -283,6 +283,12 @@ fn actuation_inputs(sc: &Scenario) -> Vec<(String, Profile)> {
 /// with the tips of the first lower and first upper bristle of the first and last
 /// segments.
 fn write_gait_figure(sc: &Scenario, built: &Built, run: &Run, path: &Path) -> anyhow::Result<()> {
+    let panels = gait_panels(sc, built, run);
+    write_figure(path, |p| plot::stacked_svg(p, "time (s)", &panels))
+}
+
+/// The panels of the gait figure (see [`write_gait_figure`]): (title, y label, series).
+pub fn gait_panels(sc: &Scenario, built: &Built, run: &Run) -> Vec<(String, String, Vec<Series>)> {
     use foxtail_dynamics::model::Side;
     let model = &built.model;
     let ts: Vec<f64> = run.samples.iter().map(|s| s.t_s).collect();
@@ -376,29 +382,23 @@ fn write_gait_figure(sc: &Scenario, built: &Built, run: &Run, path: &Path) -> an
             dashed: false,
         });
     }
-    write_figure(path, |p| {
-        plot::stacked_svg(
-            p,
-            "time (s)",
-            &[
-                (
-                    "Actuation".into(),
-                    "input (units in the legend)".into(),
-                    inputs,
-                ),
-                (
-                    "Friction on the bristle tips".into(),
-                    "F_R (N)".into(),
-                    friction,
-                ),
-                ("Body and bristle-tip x".into(), "x (mm)".into(), pos),
-            ],
-        )
-    })
+    vec![
+        (
+            "Actuation".into(),
+            "input (units in the legend)".into(),
+            inputs,
+        ),
+        (
+            "Friction on the bristle tips".into(),
+            "F_R (N)".into(),
+            friction,
+        ),
+        ("Body and bristle-tip x".into(), "x (mm)".into(), pos),
+    ]
 }
 
 /// The animated SVG of the run (at most about 300 frames, evenly spaced samples).
-fn write_animation(built: &Built, run: &Run, path: &Path) -> anyhow::Result<()> {
+pub fn write_animation(built: &Built, run: &Run, path: &Path) -> anyhow::Result<()> {
     let model = &built.model;
     let stride = run.samples.len().div_ceil(300).max(1);
     let mut frames = Vec::new();

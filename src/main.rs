@@ -8,6 +8,7 @@ mod dynamics_cmd;
 mod optimize_cmd;
 mod output;
 mod plot;
+mod reproduce;
 mod statics_cmd;
 
 use std::path::PathBuf;
@@ -194,6 +195,29 @@ enum Command {
         #[arg(long, value_name = "DIR", default_value = "results/optimize-study")]
         out: PathBuf,
     },
+    /// Check the paper in one command: run every study of configs/paper/ (figures 6
+    /// to 36 and the landmarks table) in parallel, write each figure as SVG, PNG and
+    /// CSV with a computed verdict, and DIR/REPORT.md, DIR/index.html and
+    /// DIR/results.json; with the default DIR also the README's results section.
+    Reproduce {
+        /// Run only these studies (comma-separated ids, e.g. fig08,fig21); the
+        /// others keep their earlier results in DIR/results.json.
+        #[arg(long, value_delimiter = ',', value_name = "ID,...")]
+        only: Vec<String>,
+        /// Output folder.
+        #[arg(long, value_name = "DIR", default_value = "results/paper")]
+        out: PathBuf,
+        /// Folder of the study configs.
+        #[arg(long, value_name = "DIR", default_value = "configs/paper")]
+        configs: PathBuf,
+        /// README whose generated section to rewrite (default: README.md when DIR is
+        /// results/paper).
+        #[arg(long, value_name = "FILE")]
+        readme: Option<PathBuf>,
+        /// Leave the README alone.
+        #[arg(long, conflicts_with = "readme")]
+        no_readme: bool,
+    },
     /// 2-D force-ratio heatmap over two parameters, computed in parallel.
     FrMap {
         #[command(flatten)]
@@ -283,6 +307,28 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             &sets,
             &out,
         ),
+        Command::Reproduce {
+            only,
+            out,
+            configs,
+            readme,
+            no_readme,
+        } => {
+            let readme = match (readme, no_readme) {
+                (_, true) => None,
+                (Some(r), _) => Some(r),
+                (None, false) if out == std::path::Path::new("results/paper") => {
+                    Some(PathBuf::from("README.md"))
+                }
+                _ => None,
+            };
+            reproduce::reproduce_cmd(&reproduce::ReproduceArgs {
+                only: &only,
+                out: &out,
+                configs: &configs,
+                readme: readme.as_deref(),
+            })
+        }
         Command::Evaluate { design, json } => optimize_cmd::evaluate_cmd(&design, json),
         Command::Simulate { file, out, sets } => dynamics_cmd::simulate_cmd(&file, &out, &sets),
         Command::SimulateSweep {

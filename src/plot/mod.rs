@@ -14,7 +14,9 @@
 //! - `strip`: a strip of robot frames, one panel per instant ([`robot_strip`]);
 //! - [`animation`]: the animated SVG of a run and the [`animation::Frame`] of
 //!   the robot at one instant that the robot figures draw;
-//! - [`robot`]: robots in their pipes side by side, as SVG.
+//! - [`robot`]: robots in their pipes side by side, as SVG;
+//! - [`page`]: the report pages of `foxtail reproduce` (`REPORT.md`, `index.html`,
+//!   the README's generated section).
 //!
 //! Every plotters figure except the heatmap (which writes both) picks its
 //! backend from the path: PNG when it ends in `.png`, SVG otherwise, with the
@@ -31,20 +33,15 @@
 
 pub mod animation;
 mod heatmap;
+pub mod page;
 pub mod robot;
 mod series;
 mod shapes;
-// No command draws a strip yet (the paper's phase figures will); the tests do.
-#[cfg_attr(
-    not(test),
-    allow(dead_code, reason = "robot_strip has no caller in a command yet")
-)]
 mod strip;
 
 pub use heatmap::heatmap;
 pub use series::{line_svg, stacked_svg, two_panel_svg};
 pub use shapes::shapes_svg;
-#[allow(unused_imports, reason = "robot_strip has no caller in a command yet")]
 pub use strip::robot_strip;
 
 use std::ops::Range;
