@@ -213,7 +213,7 @@ mod tests {
     fn a_study_without_checks_is_not_reproduced() {
         assert_eq!(Verdict::of(&[]), Verdict::Differs);
         let c = Check::at_most("x", 1.0, 2.0, "", "small");
-        assert_eq!(Verdict::of(&[c.clone()]), Verdict::Reproduced);
+        assert_eq!(Verdict::of(std::slice::from_ref(&c)), Verdict::Reproduced);
         let bad = Check::at_least("y", 0.0, 1.0, "mm", "forward");
         assert_eq!(Verdict::of(&[c, bad]), Verdict::Differs);
     }

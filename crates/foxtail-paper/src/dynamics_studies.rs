@@ -458,12 +458,9 @@ pub fn press_release(
         }
         v
     };
-    let mut pos = vec![body_x_line(g)];
-    pos.extend(label_len(per_bristle_lines(
-        g,
-        &|s, b| s.tips[b].tip_x_m * 1e3,
-        true,
-    )));
+    // tips first, so each length keeps its colour from the panels above
+    let mut pos = label_len(per_bristle_lines(g, &|s, b| s.tips[b].tip_x_m * 1e3, true));
+    pos.push(body_x_line(g));
     out.figures.push(FigureSpec {
         name: "press_release".into(),
         title: "Press and release of 13, 15 and 17 mm bristles (figures 16 and 17)".into(),
