@@ -1,6 +1,9 @@
 //! Running a scenario: the first-order ODE y = (q_F, q_dot_F) for the Radau IIA
 //! integrator, sampling, progress, and the run report.
 
+use std::cell::RefCell;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::Instant;
 
 use serde::Serialize;
@@ -185,7 +188,8 @@ pub struct RunReport {
     pub t_end_s: f64,
     /// Smallest step taken, s.
     pub min_step_s: f64,
-    /// Why the run ended: "duration", "steady_slide" or an error message.
+    /// Why the run ended: "duration", "steady_slide", "interrupted" (see
+    /// [`set_thread_stop_flag`]) or an error message.
     pub ended: String,
 }
 
@@ -253,6 +257,25 @@ pub fn radau_settings(model: &Model, sim: &SimulationConfig) -> RadauSettings {
     }
 }
 
+thread_local! {
+    /// The calling thread's stop flag (see [`set_thread_stop_flag`]).
+    static STOP: RefCell<Option<Arc<AtomicBool>>> = const { RefCell::new(None) };
+}
+
+/// Make every [`simulate`] run on the calling thread stop at its next sample once
+/// `flag` is set: the run ends `"interrupted"` with the samples computed so far and
+/// no error. `None` removes the flag; the previous one is returned. An embedding
+/// that must abort a run on the user's request (the Python package's Ctrl-C) sets it
+/// on its own thread, or on every worker of a thread pool it runs an optimisation
+/// on, instead of a parameter threaded through every caller of [`simulate`].
+pub fn set_thread_stop_flag(flag: Option<Arc<AtomicBool>>) -> Option<Arc<AtomicBool>> {
+    STOP.with(|s| s.replace(flag))
+}
+
+fn stop_requested() -> bool {
+    STOP.with(|s| s.borrow().as_ref().is_some_and(|f| f.load(Ordering::Relaxed)))
+}
+
 /// Simulate from the free state `y0`. `progress(t)` is called after every step.
 pub fn simulate(
     model: &Model,
@@ -277,6 +300,7 @@ pub fn simulate(
     let stop: Option<SteadySlideStop> = sim.stop_on_steady_slide.clone();
     let mut sliding_since: Option<f64> = None;
     let mut stopped_steady = false;
+    let mut interrupted = false;
     let result = integrate(
         &mut ode,
         0.0,
@@ -285,6 +309,10 @@ pub fn simulate(
         &times,
         &settings,
         |t, y| {
+            if stop_requested() {
+                interrupted = true;
+                return Control::Stop;
+            }
             let tips = probe.tips_at(t, y);
             states.push(y.to_vec());
             let segs = model.segment_states(t, y);
@@ -340,7 +368,9 @@ pub fn simulate(
                 &sol.stats,
                 wall,
                 sol.t,
-                if stopped_steady {
+                if interrupted {
+                    "interrupted".into()
+                } else if stopped_steady {
                     "steady_slide".into()
                 } else {
                     "duration".into()
@@ -443,4 +473,27 @@ mod cycle_tests {
         assert!((mean_speed_m_s(&s).unwrap() - 2.0).abs() < 1e-12);
         assert!(root_x_at(&s, 5.5).is_none());
     }
+}
+
+/// Each bristle's deepest penetration into its wall over a run, m: the largest
+/// depth of any of its points (every joint and the tip; the root is on its
+/// segment) below the lower wall or above the upper one, over the samples whose
+/// states were kept. Negative when the bristle never touched (its closest approach).
+pub fn deepest_penetration_m(model: &Model, samples: &[Sample], states: &[Vec<f64>]) -> Vec<f64> {
+    let mut out = vec![f64::NEG_INFINITY; model.bristles.len()];
+    for (s, y) in samples.iter().zip(states) {
+        let (lower, upper) = model.walls(s.t_s);
+        for (b, pts) in model.bristle_shapes(s.t_s, y).iter().enumerate() {
+            let side = model.bristles[b].side;
+            for p in pts.iter().skip(1) {
+                let d = match (side, upper) {
+                    (crate::model::Side::Lower, _) => lower.value - p[1],
+                    (crate::model::Side::Upper, Some(u)) => p[1] - u.value,
+                    (crate::model::Side::Upper, None) => f64::NEG_INFINITY,
+                };
+                out[b] = out[b].max(d);
+            }
+        }
+    }
+    out
 }
