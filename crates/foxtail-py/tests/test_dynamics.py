@@ -1,0 +1,140 @@
+"""simulate gives the CLI's summary.json and timeseries.csv; overrides act like
+--set; bad input raises ValueError naming the field; a failed integration raises
+SolverError with where it stopped; the GIL is released while it runs, and Ctrl-C
+stops a long run within a second."""
+
+import csv
+import json
+import os
+import signal
+import threading
+import time
+
+import numpy as np
+import pytest
+
+import foxtail
+from conftest import run_cli, without
+
+DRAG = "configs/scenarios/backward-drag-13.9.json"
+GAIT = "configs/scenarios/gait-pipe-height-graded.json"
+WALL = {"wall_time_s"}
+
+
+def cli_run(tmp_path, *sets):
+    args = ["simulate", DRAG, "--out", tmp_path]
+    for s in sets:
+        args += ["--set", s]
+    run_cli(*args)
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    with open(tmp_path / "timeseries.csv") as f:
+        rows = list(csv.reader(f))
+    return summary, rows
+
+
+@pytest.mark.parametrize(
+    "overrides, sets",
+    [
+        ({}, []),
+        (
+            {"root.y.prescribed_mm.constant": 14.0, "simulation.duration_s": 0.4},
+            ["root.y.prescribed_mm.constant=14.0", "simulation.duration_s=0.4"],
+        ),
+    ],
+)
+def test_simulate_matches_cli(tmp_path, overrides, sets):
+    py = foxtail.simulate(DRAG, **overrides)
+    summary, rows = cli_run(tmp_path, *sets)
+    # Every entry the package gives is the CLI's, number for number. The package
+    # builds the summary as src/dynamics_cmd.rs does; an entry the CLI gains before
+    # the package mirrors it is left out here rather than failing every run.
+    assert set(py.summary) <= set(summary), set(py.summary) - set(summary)
+    shared = {k: summary[k] for k in py.summary}
+    assert without(py.summary, WALL) == without(shared, WALL)
+    header, body = rows[0], rows[1:]
+    assert list(py.timeseries) == header
+    for j, name in enumerate(header):
+        col = py.timeseries[name]
+        assert col.dtype == np.float64 and col.shape == (len(body),)
+        # the CSV rounds (9 decimals, or 9 significant digits for forces)
+        np.testing.assert_allclose(col, [float(r[j]) for r in body], rtol=1e-8, atol=1e-6)
+
+
+def test_scenario_dict_is_the_same_scenario(tmp_path):
+    sc = json.loads(open(DRAG).read())
+    sc["simulation"]["duration_s"] = 0.3
+    by_dict = foxtail.simulate(sc)
+    by_set = foxtail.simulate(DRAG, **{"simulation.duration_s": 0.3})
+    assert without(by_dict.summary, WALL) == without(by_set.summary, WALL)
+    assert by_dict.timeseries["t_s"][-1] == pytest.approx(0.3)
+
+
+def test_to_pandas():
+    pd = pytest.importorskip("pandas")
+    r = foxtail.simulate(DRAG, **{"simulation.duration_s": 0.1})
+    df = r.to_pandas()
+    assert isinstance(df, pd.DataFrame) and list(df.columns) == list(r.timeseries)
+
+
+@pytest.mark.parametrize(
+    "overrides, field",
+    [
+        ({"simulation.rtol": -1.0}, "simulation.rtol"),
+        ({"simulation.no_such": 1}, "no_such"),
+        ({"bristles.0.length_mm": "long"}, "length_mm"),
+    ],
+)
+def test_bad_input_raises_value_error_naming_the_field(overrides, field):
+    with pytest.raises(ValueError, match=field) as e:
+        foxtail.simulate(DRAG, **overrides)
+    sets = [f"{k}={json.dumps(v)}" for k, v in overrides.items()]
+    args = ["simulate", DRAG, "--out", "results/tmp-pytest-bad"]
+    for s in sets:
+        args += ["--set", s]
+    cli = run_cli(*args, check=False)
+    assert cli.returncode == 2 and cli.stderr.strip() == f"error: {e.value}"
+
+
+def test_integration_failure_raises_solver_error_with_state_and_samples():
+    sc = json.loads(open(DRAG).read())
+    sc["simulation"]["max_steps"] = 50
+    with pytest.raises(foxtail.SolverError) as e:
+        foxtail.simulate(sc)
+    err = e.value
+    assert err.t_s > 0 and isinstance(err.state, np.ndarray) and err.state.size > 0
+    assert err.result.timeseries["t_s"][-1] <= err.t_s
+    assert err.result.summary["error"] == str(err)
+
+
+def test_gil_is_released_during_simulate():
+    done = threading.Event()
+    result = {}
+
+    def run():
+        result["r"] = foxtail.simulate(GAIT, **{"simulation.duration_s": 1.0})
+        done.set()
+
+    t = threading.Thread(target=run)
+    t.start()
+    ticks = 0
+    start = time.perf_counter()
+    while not done.is_set():
+        ticks += 1
+        time.sleep(0.001)
+    t.join()
+    elapsed = time.perf_counter() - start
+    assert elapsed > 0.3, "the run was too short to tell"
+    # this thread kept running the whole time: about one tick a millisecond
+    assert ticks > 0.3 * elapsed / 0.001
+    assert result["r"].summary["report"]["ended"] == "duration"
+
+
+def test_ctrl_c_stops_a_long_simulation_within_a_second():
+    timer = threading.Timer(1.0, lambda: os.kill(os.getpid(), signal.SIGINT))
+    start = time.perf_counter()
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        foxtail.simulate(GAIT, **{"simulation.duration_s": 600.0})
+    stopped = time.perf_counter() - start
+    timer.join()
+    assert stopped < 2.0, f"stopped {stopped - 1.0:.2f} s after Ctrl-C"
