@@ -273,7 +273,11 @@ pub fn set_thread_stop_flag(flag: Option<Arc<AtomicBool>>) -> Option<Arc<AtomicB
 }
 
 fn stop_requested() -> bool {
-    STOP.with(|s| s.borrow().as_ref().is_some_and(|f| f.load(Ordering::Relaxed)))
+    STOP.with(|s| {
+        s.borrow()
+            .as_ref()
+            .is_some_and(|f| f.load(Ordering::Relaxed))
+    })
 }
 
 /// Simulate from the free state `y0`. `progress(t)` is called after every step.
