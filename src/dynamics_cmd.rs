@@ -105,8 +105,19 @@ fn write_outputs(
         .unwrap_or_default();
     let period = sc.simulation.gait_period_s;
     let per_cycle = period.map(|p| travel_per_cycle_m(&run.samples, p));
+    let depth: serde_json::Map<String, Value> = built
+        .bristle_names
+        .iter()
+        .zip(foxtail_dynamics::sim::deepest_penetration_m(
+            model,
+            &run.samples,
+            &run.states,
+        ))
+        .map(|(n, d)| (n.clone(), json!(d)))
+        .collect();
     let summary = json!({
         "reference_body": model.segments[0].name,
+        "deepest_penetration_m": depth,
         "gait_period_s": period,
         "travel_per_cycle_m": per_cycle,
         "mean_speed_m_s": mean_speed_m_s(&run.samples),

@@ -145,6 +145,10 @@ pub struct Model {
     /// Contact law of the segments' four corners with the walls (None: bodies pass
     /// through walls). Same law as the tips: eq. 1 normal force, eq. 2 friction.
     pub body_contact: Option<ContactLaw>,
+    /// Every joint between two links of a bristle touches its wall through the
+    /// bristle's own contact law (eq. 1 and 2), as the tip does, so a crushed bristle
+    /// lies on the wall instead of passing through it.
+    pub joint_contact: bool,
     /// Free coordinate index of each q (None if prescribed).
     pub free_of: Vec<Option<usize>>,
     /// q index of each free coordinate.
@@ -211,6 +215,11 @@ pub struct Workspace {
     sin_q: Vec<f64>,
     cos_q: Vec<f64>,
     acc: Vec<[f64; 2]>,
+    // per link of the bristle being assembled: position and velocity of its distal
+    // end, and the wall's force on that end (the last end is the tip)
+    ends: Vec<[f64; 2]>,
+    vends: Vec<[f64; 2]>,
+    fends: Vec<[f64; 2]>,
     // per bristle: the attachment point's offset from its segment's centre turned by
     // 90 deg (its velocity is the segment's plus psi_dot times this)
     perp: Vec<[f64; 2]>,
@@ -794,6 +803,10 @@ impl Model {
 
             // velocity-product accelerations of link centres, and tip kinematics
             ws.acc.resize(n, [0.0; 2]);
+            ws.ends.resize(n, [0.0; 2]);
+            ws.vends.resize(n, [0.0; 2]);
+            ws.fends.clear();
+            ws.fends.resize(n, [0.0; 2]);
             let mut run = a0; // acceleration of the proximal joint of link i
             let mut tip = p0;
             let mut vtip = v0;
@@ -808,6 +821,8 @@ impl Model {
                 tip = [tip[0] + l * ui[0], tip[1] + l * ui[1]];
                 let upi = up(i);
                 vtip = [vtip[0] + l * upi[0] * thd[i], vtip[1] + l * upi[1] * thd[i]];
+                ws.ends[i] = tip;
+                ws.vends[i] = vtip;
             }
 
             // contact at the tip (eq. 1 and 2)
@@ -827,27 +842,40 @@ impl Model {
                     fe = [friction, side * normal];
                     tipf.normal_force_n = normal;
                     tipf.friction_force_n = friction;
+                    // the joints between links, by the same law (a joint clear of its
+                    // wall gets exactly zero, so runs where none touches are unchanged)
+                    if self.joint_contact {
+                        for i in 0..n - 1 {
+                            let (nj, fj) =
+                                wall_contact(&br.contact, br.side, wall, ws.ends[i], ws.vends[i]);
+                            ws.fends[i] = [fj, side * nj];
+                        }
+                    }
                 }
             }
+            ws.fends[n - 1] = fe;
             ws.tips[k] = tipf;
 
-            // generalised forces on the links: gravity, velocity products, tip force
+            // generalised forces on the links: gravity, velocity products, and the wall
+            // forces on the link ends distal to each link (the tip's, and the joints')
             let mut suffix = [0.0, 0.0];
+            let mut fwall = [0.0, 0.0];
             let f = &mut ws.f;
             let fk = &mut f[br.offset..br.offset + n];
             for (j, (fj, a_j)) in fk.iter_mut().zip(&ws.acc[..n]).enumerate().rev() {
                 let s_j = [suffix[0] + 0.5 * a_j[0], suffix[1] + 0.5 * a_j[1]];
                 let d = up(j);
                 let gw = -m * g * l * d[1] * ((n - j) as f64 - 0.5);
+                fwall = [fwall[0] + ws.fends[j][0], fwall[1] + ws.fends[j][1]];
                 *fj += -m * l * (d[0] * s_j[0] + d[1] * s_j[1])
                     + gw
-                    + l * (d[0] * fe[0] + d[1] * fe[1]);
+                    + l * (d[0] * fwall[0] + d[1] * fwall[1]);
                 suffix = [suffix[0] + a_j[0], suffix[1] + a_j[1]];
             }
             // the same on the body coordinates through the attachment point
             let sum_acc = suffix;
-            let fx = -m * sum_acc[0] + fe[0];
-            let fy = -m * sum_acc[1] - nm * g + fe[1];
+            let fx = -m * sum_acc[0] + fwall[0];
+            let fy = -m * sum_acc[1] - nm * g + fwall[1];
             // springs and dampers (relative rotations)
             let psi_s = p.psi;
             let psi_dot = p.psi_dot;
@@ -1279,6 +1307,15 @@ impl Model {
             let m = br.chain.link_mass_kg;
             let side = br.side.sign();
             let p = &poses[br.segment];
+            let wall = match br.side {
+                Side::Lower => Some(lower),
+                Side::Upper => upper,
+            };
+            let depth = |pos: [f64; 2]| match (br.side, wall) {
+                (Side::Lower, Some(w)) => w.value - pos[1],
+                (Side::Upper, Some(w)) => pos[1] - w.value,
+                _ => f64::NEG_INFINITY,
+            };
             let rb = p.rotate(br.anchor_m);
             let mut pos = [p.r[0] + rb[0], p.r[1] + rb[1]];
             let mut vel = [p.vel[0] - p.psi_dot * rb[1], p.vel[1] + p.psi_dot * rb[0]];
@@ -1300,18 +1337,10 @@ impl Model {
                     q[br.offset + i] - q[br.offset + i - 1]
                 };
                 pot += 0.5 * br.chain.spring_stiffness(i) * rel * rel;
-            }
-            if self.contact_enabled {
-                let wall = match br.side {
-                    Side::Lower => Some(lower),
-                    Side::Upper => upper,
-                };
-                if let Some(wall) = wall {
-                    let d = match br.side {
-                        Side::Lower => wall.value - pos[1],
-                        Side::Upper => pos[1] - wall.value,
-                    };
-                    pot += 0.5 * br.contact.stiffness_n_per_m * d.max(0.0).powi(2);
+                // the contact springs of the joints (i < n - 1) and of the tip
+                let touches = self.contact_enabled && (i == n - 1 || self.joint_contact);
+                if touches {
+                    pot += 0.5 * br.contact.stiffness_n_per_m * depth(pos).max(0.0).powi(2);
                 }
             }
         }

@@ -245,6 +245,12 @@ pub struct SimulationConfig {
     /// the pipe wall instead of passing through it.
     #[serde(default = "yes")]
     pub body_wall_contact: bool,
+    /// Every joint between two links of a bristle touches its wall through the
+    /// bristle's contact and friction law, as the tip does (default true), so a
+    /// crushed bristle lies on the wall instead of passing through it. Where no joint
+    /// reaches a wall nothing changes.
+    #[serde(default = "yes")]
+    pub joint_wall_contact: bool,
     /// Switch contact off (conservation tests).
     #[serde(default = "yes")]
     pub contact: bool,
@@ -822,6 +828,7 @@ impl Scenario {
             gravity_m_s2: self.gravity_m_s2,
             contact_enabled: sim.contact,
             body_contact: sim.body_wall_contact.then_some(contact),
+            joint_contact: sim.joint_wall_contact,
             free_of: Vec::new(),
             free_coords: Vec::new(),
             free_body: Vec::new(),

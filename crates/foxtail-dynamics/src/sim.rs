@@ -453,6 +453,29 @@ pub fn mean_speed_m_s(samples: &[Sample]) -> Option<f64> {
     (dt > 0.0).then(|| (b.segments[0][0] - a.segments[0][0]) / dt)
 }
 
+/// Each bristle's deepest penetration into its wall over a run, m: the largest
+/// depth of any of its points (every joint and the tip; the root is on its
+/// segment) below the lower wall or above the upper one, over the samples whose
+/// states were kept. Negative when the bristle never touched (its closest approach).
+pub fn deepest_penetration_m(model: &Model, samples: &[Sample], states: &[Vec<f64>]) -> Vec<f64> {
+    let mut out = vec![f64::NEG_INFINITY; model.bristles.len()];
+    for (s, y) in samples.iter().zip(states) {
+        let (lower, upper) = model.walls(s.t_s);
+        for (b, pts) in model.bristle_shapes(s.t_s, y).iter().enumerate() {
+            let side = model.bristles[b].side;
+            for p in pts.iter().skip(1) {
+                let d = match (side, upper) {
+                    (crate::model::Side::Lower, _) => lower.value - p[1],
+                    (crate::model::Side::Upper, Some(u)) => p[1] - u.value,
+                    (crate::model::Side::Upper, None) => f64::NEG_INFINITY,
+                };
+                out[b] = out[b].max(d);
+            }
+        }
+    }
+    out
+}
+
 #[cfg(test)]
 mod cycle_tests {
     use super::*;
@@ -477,27 +500,4 @@ mod cycle_tests {
         assert!((mean_speed_m_s(&s).unwrap() - 2.0).abs() < 1e-12);
         assert!(root_x_at(&s, 5.5).is_none());
     }
-}
-
-/// Each bristle's deepest penetration into its wall over a run, m: the largest
-/// depth of any of its points (every joint and the tip; the root is on its
-/// segment) below the lower wall or above the upper one, over the samples whose
-/// states were kept. Negative when the bristle never touched (its closest approach).
-pub fn deepest_penetration_m(model: &Model, samples: &[Sample], states: &[Vec<f64>]) -> Vec<f64> {
-    let mut out = vec![f64::NEG_INFINITY; model.bristles.len()];
-    for (s, y) in samples.iter().zip(states) {
-        let (lower, upper) = model.walls(s.t_s);
-        for (b, pts) in model.bristle_shapes(s.t_s, y).iter().enumerate() {
-            let side = model.bristles[b].side;
-            for p in pts.iter().skip(1) {
-                let d = match (side, upper) {
-                    (crate::model::Side::Lower, _) => lower.value - p[1],
-                    (crate::model::Side::Upper, Some(u)) => p[1] - u.value,
-                    (crate::model::Side::Upper, None) => f64::NEG_INFINITY,
-                };
-                out[b] = out[b].max(d);
-            }
-        }
-    }
-    out
 }

@@ -73,10 +73,15 @@ impl Check {
         let d = ours - target;
         c.pass = d.abs() <= tol;
         if !c.pass {
-            c.differs_by = Some(if target != 0.0 {
-                format!("{} ({:+.1} %)", fmt(d, unit), 100.0 * d / target)
+            let signed = if d > 0.0 {
+                format!("+{}", fmt(d, unit))
             } else {
                 fmt(d, unit)
+            };
+            c.differs_by = Some(if target != 0.0 {
+                format!("{signed} ({:+.1} %)", 100.0 * d / target)
+            } else {
+                signed
             });
         }
         c
@@ -206,7 +211,7 @@ mod tests {
         assert!(c.pass);
         let c = Check::within("h", 14.1, 13.99, 0.01, "mm");
         assert!(!c.pass);
-        assert!(c.differs_by.unwrap().contains("+0.110 mm"));
+        assert_eq!(c.differs_by.unwrap(), "+0.11000 mm (+0.8 %)");
     }
 
     #[test]

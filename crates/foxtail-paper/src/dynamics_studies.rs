@@ -825,6 +825,14 @@ pub fn gait(
                 "wall_time_s": rep.wall_time_s,
                 "simulated_s": rep.t_end_s,
                 "mean_speed_mm_s": foxtail_dynamics::sim::mean_speed_m_s(&r.run.samples).map(|v| v * 1e3),
+                "deepest_penetration_mm": foxtail_dynamics::sim::deepest_penetration_m(
+                    &r.built.model,
+                    &r.run.samples,
+                    &r.run.states,
+                )
+                .into_iter()
+                .fold(f64::NEG_INFINITY, f64::max)
+                    * 1e3,
             }),
         );
     }
