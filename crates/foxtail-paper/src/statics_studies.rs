@@ -18,7 +18,7 @@ use crate::check::{fmt, monotone_fraction, Check};
 use crate::config::{
     CantileverStudy, HeightSweepStudy, LandmarksStudy, LinkCountStudy, ParamSweepsStudy,
 };
-use crate::figure::{FigureSpec, LineSpec, PanelSpec, Table};
+use crate::figure::{FigureSpec, LineSpec, PanelSpec, ShapesSpec, Table};
 use crate::{PaperError, StudyOutput};
 
 fn statics_err(what: &str) -> impl Fn(foxtail_statics::StaticsError) -> PaperError + '_ {
@@ -386,7 +386,102 @@ pub fn height_sweep(
             .map(|(l, r, _)| (l.clone(), *r))
             .collect::<Vec<_>>(),
     ));
+    branch_figures(s, &setup, &values, &settings, &mut out)?;
     Ok(out)
+}
+
+/// Figure 8b and 8c: the backward-sliding equilibria on the buckled and the
+/// unbuckled branch (every one the branch search finds, the lowest-energy one of
+/// each kind) with their normal force and total potential energy against height;
+/// and the neutral, forward and backward shapes at the paper's 13.99 mm.
+fn branch_figures(
+    s: &HeightSweepStudy,
+    setup: &foxtail_model::BristleSetup,
+    values: &[f64],
+    settings: &StaticsSettings,
+    out: &mut StudyOutput,
+) -> Result<(), PaperError> {
+    use foxtail_statics::{equilibrium_report, LoadCase};
+    let mut ws = NewtonWorkspace::default();
+    let kinds = [
+        (Branch::Unbuckled, "unbuckled"),
+        (Branch::Buckled, "buckled (C)"),
+    ];
+    let mut normal: Vec<Vec<(f64, f64)>> = vec![Vec::new(); 2];
+    let mut energy: Vec<Vec<(f64, f64)>> = vec![Vec::new(); 2];
+    for &h in values {
+        let rep = equilibrium_report(setup, Ground::Penalty, h * 1e-3, settings, &mut ws)
+            .map_err(statics_err("branch search"))?;
+        for (k, (b, _)) in kinds.iter().enumerate() {
+            let best = rep
+                .branches
+                .iter()
+                .filter(|e| e.case == LoadCase::Backward && e.branch == *b)
+                .min_by(|x, y| x.energy_j.total_cmp(&y.energy_j));
+            normal[k].push((h, best.map_or(f64::NAN, |e| e.normal_force_n)));
+            energy[k].push((h, best.map_or(f64::NAN, |e| e.energy_j * 1e6)));
+        }
+    }
+    let line = |k: usize, pts: &[(f64, f64)]| LineSpec::solid(kinds[k].1, pts.to_vec());
+    out.figures.push(FigureSpec {
+        name: "branches".into(),
+        title: "Backward sliding on the buckled and the unbuckled branch (figure 8b)".into(),
+        x_label: "body height y_B (mm)".into(),
+        panels: vec![
+            PanelSpec {
+                title: "Normal force of each branch, compliant ground".into(),
+                y_label: "normal force N (N)".into(),
+                log_y: false,
+                lines: (0..2).map(|k| line(k, &normal[k])).collect(),
+            },
+            PanelSpec {
+                title: "Total potential energy of each branch".into(),
+                y_label: "energy (uJ)".into(),
+                log_y: false,
+                lines: (0..2).map(|k| line(k, &energy[k])).collect(),
+            },
+        ],
+        markers: vec![],
+    });
+    // figure 8c: the three shapes at the paper's height
+    let h_m = s.paper_critical_height_mm * 1e-3;
+    let fr = force_ratio_at_height(setup, Ground::Penalty, h_m, None, settings, &mut ws)
+        .map_err(statics_err("shapes at the paper's critical height"))?;
+    let mut shapes = Vec::new();
+    for (label, eq) in [
+        ("no movement", Some(&fr.neutral)),
+        ("forward movement", fr.forward.equilibrium.as_ref()),
+        ("backward movement", fr.backward.equilibrium.as_ref()),
+    ] {
+        if let Some(e) = eq {
+            let pts = setup
+                .linkage
+                .joint_positions_m(&e.angles_rad)
+                .iter()
+                .map(|(x, y)| (x * 1e3, (h_m + y) * 1e3))
+                .collect();
+            shapes.push((format!("{label} ({})", branch_label(e.branch)), pts));
+        }
+    }
+    out.shapes.push(ShapesSpec {
+        name: "shapes".into(),
+        title: format!(
+            "Bristle shapes at y_B = {} mm, compliant ground (figure 8c)",
+            s.paper_critical_height_mm
+        ),
+        shapes,
+        ground_mm: setup.ground_height_m * 1e3,
+    });
+    Ok(())
+}
+
+fn branch_label(b: Branch) -> &'static str {
+    match b {
+        Branch::Unbuckled => "unbuckled",
+        Branch::SShape => "S shape",
+        Branch::Buckled => "buckled",
+        Branch::NoContact => "no contact",
+    }
 }
 
 /// Figure 9: FR against the number of links, at the heights where the neutral state
