@@ -6,7 +6,9 @@ use std::path::Path;
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
-use foxtail_dynamics::sim::{mean_speed_m_s, simulate as run_simulation, travel_per_cycle_m, Run};
+use foxtail_dynamics::sim::{
+    deepest_penetration_m, mean_speed_m_s, simulate as run_simulation, travel_per_cycle_m, Run,
+};
 use foxtail_scenario::{Resolved, ScenarioError};
 use numpy::PyArray1;
 use pyo3::prelude::*;
@@ -119,8 +121,15 @@ pub fn simulate<'py>(
             .unwrap_or_default();
         let period = sc.simulation.gait_period_s;
         let per_cycle = period.map(|p| travel_per_cycle_m(&run.samples, p));
+        let depth: serde_json::Map<String, Value> = built
+            .bristle_names
+            .iter()
+            .zip(deepest_penetration_m(model, &run.samples, &run.states))
+            .map(|(n, d)| (n.clone(), json!(d)))
+            .collect();
         let summary = json!({
             "reference_body": model.segments[0].name,
+            "deepest_penetration_m": depth,
             "gait_period_s": period,
             "travel_per_cycle_m": per_cycle,
             "mean_speed_m_s": mean_speed_m_s(&run.samples),

@@ -45,12 +45,14 @@ def cli_run(tmp_path, *sets):
 def test_simulate_matches_cli(tmp_path, overrides, sets):
     py = foxtail.simulate(DRAG, **overrides)
     summary, rows = cli_run(tmp_path, *sets)
-    # Every entry the package gives is the CLI's, number for number. The package
-    # builds the summary as src/dynamics_cmd.rs does; an entry the CLI gains before
-    # the package mirrors it is left out here rather than failing every run.
-    assert set(py.summary) <= set(summary), set(py.summary) - set(summary)
-    shared = {k: summary[k] for k in py.summary}
-    assert without(py.summary, WALL) == without(shared, WALL)
+    # The package builds the summary as src/dynamics_cmd.rs does (write_outputs):
+    # an entry added to one must be added to the other.
+    assert set(py.summary) == set(summary), (
+        "summary entries differ from the CLI's (crates/foxtail-py/src/dynamics.rs mirrors "
+        f"src/dynamics_cmd.rs): only the package {set(py.summary) - set(summary)}, "
+        f"only the CLI {set(summary) - set(py.summary)}"
+    )
+    assert without(py.summary, WALL) == without(summary, WALL)
     header, body = rows[0], rows[1:]
     assert list(py.timeseries) == header
     for j, name in enumerate(header):
