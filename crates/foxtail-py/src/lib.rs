@@ -26,7 +26,7 @@ mod optimize;
 mod statics;
 
 create_exception!(
-    _native,
+    foxtail,
     SolverError,
     PyRuntimeError,
     "A solver failed on valid input (not converged, an integration that stopped)."

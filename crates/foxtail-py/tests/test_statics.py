@@ -118,3 +118,12 @@ def test_bad_input_message_is_the_clis():
     cli = run_cli("equilibrium", "--set", "mu_k=-1", check=False)
     assert cli.returncode == 2
     assert cli.stderr.strip() == f"error: {e.value}"
+
+
+def test_solver_failure_raises_solver_error_with_the_clis_message():
+    with pytest.raises(foxtail.SolverError) as e:
+        foxtail.equilibrium(**{"statics.max_newton_iterations": 1})
+    assert isinstance(e.value, RuntimeError) and type(e.value).__qualname__ == "SolverError"
+    assert type(e.value).__module__ == "foxtail"
+    cli = run_cli("equilibrium", "--set", "statics.max_newton_iterations=1", check=False)
+    assert cli.returncode == 1 and cli.stderr.strip() == f"error: {e.value}"
