@@ -289,9 +289,11 @@ pub fn reproduce_cmd(args: &ReproduceArgs) -> anyhow::Result<()> {
     let wall = started.elapsed().as_secs_f64();
     // merge into the earlier results of the studies not rerun
     let index = args.out.join("results.json");
-    let mut merged: Vec<Value> = std::fs::read_to_string(&index)
+    let previous: Option<Value> = std::fs::read_to_string(&index)
         .ok()
-        .and_then(|t| serde_json::from_str::<Value>(&t).ok())
+        .and_then(|t| serde_json::from_str::<Value>(&t).ok());
+    let mut merged: Vec<Value> = previous
+        .as_ref()
         .and_then(|v| v.get("studies").and_then(|s| s.as_array()).cloned())
         .unwrap_or_default()
         .into_iter()
@@ -300,10 +302,7 @@ pub fn reproduce_cmd(args: &ReproduceArgs) -> anyhow::Result<()> {
             all.iter().any(|c| c.id == id) && !results.iter().any(|r| r["id"] == id)
         })
         .collect();
-    let previous_full = std::fs::read_to_string(&index)
-        .ok()
-        .and_then(|t| serde_json::from_str::<Value>(&t).ok())
-        .and_then(|v| v.get("full_run").cloned());
+    let previous_full = previous.and_then(|v| v.get("full_run").cloned());
     merged.extend(results.iter().cloned());
     merged.sort_by(|a, b| a["id"].as_str().cmp(&b["id"].as_str()));
     let last_run = json!({

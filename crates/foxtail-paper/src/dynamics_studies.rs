@@ -45,6 +45,7 @@ pub fn run_scenario(
         file: file.to_string(),
         scenario: sc,
         built: resolved.built,
+        reference_root_height_m: resolved.reference_root_height_m,
         run,
     })
 }
@@ -183,14 +184,7 @@ pub fn drag(
         .ok_or_else(|| PaperError::Missing(format!("{}: no samples", s.scenario)))?;
     // the statics at the same height (the scenario's root height above the wall)
     let setup = r.scenario.bristle_setup_config(0).resolve()?;
-    let resolved =
-        foxtail_scenario::resolve(&r.scenario).map_err(|source| PaperError::Scenario {
-            file: s.scenario.clone(),
-            source,
-        })?;
-    let h = resolved
-        .reference_root_height_m
-        .unwrap_or(resolved.built.q0[1]);
+    let h = r.reference_root_height_m.unwrap_or(r.built.q0[1]);
     let mut ws = NewtonWorkspace::default();
     let settings = StaticsSettings::default();
     let fr = force_ratio_at_height(&setup, Ground::Penalty, h, None, &settings, &mut ws).map_err(

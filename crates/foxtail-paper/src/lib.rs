@@ -39,6 +39,9 @@ pub struct ScenarioRun {
     pub scenario: Scenario,
     /// The model it built.
     pub built: Built,
+    /// Under `hold_at_reference`: the first bristle's root height above its wall, m
+    /// (from the scenario's resolution; see `foxtail_scenario::Resolved`).
+    pub reference_root_height_m: Option<f64>,
     /// The run.
     pub run: Run,
 }
