@@ -66,8 +66,11 @@ fn halving_the_tolerances_changes_the_travel_by_under_one_percent() {
     s.atol_position_m *= 0.5;
     s.atol_rate_rad_s *= 0.5;
     s.atol_velocity_m_s *= 0.5;
-    let a = travel(&bundled);
-    let b = travel(&tight);
+    // independent runs, side by side (the binary's other tests are shorter)
+    let (a, b) = std::thread::scope(|sc| {
+        let b = sc.spawn(|| travel(&tight));
+        (travel(&bundled), b.join().unwrap())
+    });
     assert!(((a - b) / b).abs() < 0.01, "bundled {a} m vs halved {b} m");
 }
 
