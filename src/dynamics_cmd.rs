@@ -6,7 +6,7 @@ use std::path::Path;
 
 use foxtail_dynamics::profile::Profile;
 use foxtail_dynamics::scenario::{AngularDof, Built, JointMotion, LinearDof, Scenario};
-use foxtail_dynamics::sim::{mean_speed_m_s, simulate, travel_per_cycle_m, Run};
+use foxtail_dynamics::sim::{simulate, Run};
 use foxtail_scenario::Resolved;
 use indicatif::{ProgressBar, ProgressStyle};
 use plotters::style::RGBColor;
@@ -86,47 +86,8 @@ fn write_outputs(
     }
     write_atomic(&dir.join("timeseries.csv"), csv.as_bytes())?;
 
-    let first = run.samples.first();
-    let last = run.samples.last();
-    let mut net = serde_json::Map::new();
-    if let (Some(a), Some(b)) = (first, last) {
-        for (i, s) in model.segments.iter().enumerate() {
-            net.insert(s.name.clone(), json!(b.segments[i][0] - a.segments[i][0]));
-        }
-    }
-    let final_tips: Vec<Value> = last
-        .map(|s| {
-            s.tips
-                .iter()
-                .zip(&built.bristle_names)
-                .map(|(t, n)| json!({"bristle": n, "normal_force_n": t.normal_force_n, "friction_force_n": t.friction_force_n, "tip_x_m": t.tip_x_m, "tip_y_m": t.tip_y_m}))
-                .collect()
-        })
-        .unwrap_or_default();
-    let period = sc.simulation.gait_period_s;
-    let per_cycle = period.map(|p| travel_per_cycle_m(&run.samples, p));
-    let depth: serde_json::Map<String, Value> = built
-        .bristle_names
-        .iter()
-        .zip(foxtail_dynamics::sim::deepest_penetration_m(
-            model,
-            &run.samples,
-            &run.states,
-        ))
-        .map(|(n, d)| (n.clone(), json!(d)))
-        .collect();
-    let summary = json!({
-        "reference_body": model.segments[0].name,
-        "deepest_penetration_m": depth,
-        "gait_period_s": period,
-        "travel_per_cycle_m": per_cycle,
-        "mean_speed_m_s": mean_speed_m_s(&run.samples),
-        "net_displacement_m": net,
-        "final": final_tips,
-        "report": run.report,
-        "error": run.error.as_ref().map(|e| e.to_string()),
-        "config": resolved,
-    });
+    let summary =
+        foxtail_dynamics::summary::run_summary(built, sc.simulation.gait_period_s, resolved, run);
     write_json(&dir.join("summary.json"), &summary)?;
 
     // figures
@@ -393,7 +354,7 @@ pub fn gait_panels(sc: &Scenario, built: &Built, run: &Run) -> Vec<(String, Stri
             dashed: false,
         });
     }
-    vec![
+    let mut panels = vec![
         (
             "Actuation".into(),
             "input (units in the legend)".into(),
@@ -405,7 +366,63 @@ pub fn gait_panels(sc: &Scenario, built: &Built, run: &Run) -> Vec<(String, Stri
             friction,
         ),
         ("Body and bristle-tip x".into(), "x (mm)".into(), pos),
-    ]
+    ];
+    let states = tip_state_series(run);
+    if !states.is_empty() {
+        panels.push((
+            "Tip contact states between the located events (one row per bristle)".into(),
+            "bristle (1 = first)".into(),
+            states,
+        ));
+    }
+    panels
+}
+
+/// One series per tip state with a horizontal bar at height b + 1 for each interval
+/// bristle b spends in it, from the located contact events (empty without them).
+fn tip_state_series(run: &Run) -> Vec<Series> {
+    use foxtail_dynamics::sim::TipState;
+    let intervals = run.tip_state_intervals();
+    if intervals.is_empty() {
+        return vec![];
+    }
+    let kinds = [
+        (TipState::Stuck, "stuck", RGBColor(31, 119, 180)),
+        (
+            TipState::SlidingForward,
+            "sliding forward",
+            RGBColor(44, 160, 44),
+        ),
+        (
+            TipState::SlidingBackward,
+            "sliding backward",
+            RGBColor(214, 39, 40),
+        ),
+        (
+            TipState::AtLimit,
+            "at the friction limit",
+            RGBColor(255, 127, 14),
+        ),
+    ];
+    kinds
+        .iter()
+        .map(|&(kind, label, color)| {
+            let mut points = Vec::new();
+            for (b, list) in intervals.iter().enumerate() {
+                for &(t0, t1, _) in list.iter().filter(|x| x.2 == kind) {
+                    let y = (b + 1) as f64;
+                    points.extend([(t0, y), (t1, y), (f64::NAN, f64::NAN)]);
+                }
+            }
+            Series {
+                label: label.into(),
+                points,
+                color,
+                dashed: false,
+            }
+        })
+        .filter(|s| !s.points.is_empty())
+        .collect()
 }
 
 /// The animated SVG of the run (at most about 300 frames, evenly spaced samples).

@@ -406,11 +406,14 @@ pub fn readme_section(summary: &Value, out_dir: &str) -> String {
     }
     let _ = writeln!(
         o,
-        "\nSection 4 robots, three 2 s cycles each (`{out_dir}/fig*/result.json`, `numbers`; wall \
-         times with the other studies running on the other core):\n"
+        "\nSection 4 robots, three 2 s cycles each, with Table 1's contact law as written (eq. 1 \
+         and 2, its touch-downs, lift-offs and stick-slip switches located as integrator \
+         events) and, beside, the steady travel at the regularised law these runs used before \
+         (`{out_dir}/fig*/result.json`, `numbers`; wall times with the other studies running on \
+         the other core):\n"
     );
-    let _ = writeln!(o, "| study | run | scenario | travel per cycle (mm) | steady (mm per cycle) | steps | wall time (s) |");
-    let _ = writeln!(o, "|---|---|---|---|---|---|---|");
+    let _ = writeln!(o, "| study | run | scenario | travel per cycle (mm) | steady (mm per cycle) | steady at the law it replaced | steps | events | wall time (s) |");
+    let _ = writeln!(o, "|---|---|---|---|---|---|---|---|---|");
     for st in studies(summary) {
         for (label, v) in st["numbers"].as_object().into_iter().flatten() {
             if v.get("travel_per_cycle_mm").is_none() || v.get("scenario").is_none() {
@@ -422,14 +425,25 @@ pub fn readme_section(summary: &Value, out_dir: &str) -> String {
                 .flatten()
                 .map(|x| num(x, 3))
                 .collect();
+            let c = &v["compare_law"];
+            let replaced = if c.is_object() {
+                format!(
+                    "{} ({})",
+                    num(&c["steady_travel_per_cycle_mm"], 3),
+                    s(&c["label"])
+                )
+            } else {
+                "-".into()
+            };
             let _ = writeln!(
                 o,
-                "| `{}` | {label} | `{}` | {} | {} | {} | {} |",
+                "| `{}` | {label} | `{}` | {} | {} | {replaced} | {} | {} | {} |",
                 s(&st["id"]),
                 s(&v["scenario"]),
                 per.join(", "),
                 num(&v["steady_travel_per_cycle_mm"], 3),
                 v["steps"],
+                v["contact_events"],
                 num(&v["wall_time_s"], 1)
             );
         }

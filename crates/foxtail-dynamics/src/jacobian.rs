@@ -52,6 +52,13 @@ fn increment(y: f64) -> f64 {
 }
 
 impl StructuredJacobian {
+    /// Hold the integrator's contact modes in the perturbed evaluations (empty: the
+    /// contact law itself), as the right-hand side does.
+    pub fn set_modes(&mut self, modes: &[foxtail_model::ContactMode]) {
+        self.pert.modes.clear();
+        self.pert.modes.extend_from_slice(modes);
+    }
+
     /// Fill rows `nf..2 nf` of the row-major `2 nf x 2 nf` Jacobian `jac` of the state
     /// `y = (q_F, v_F)` at time `t` (`nf` = free coordinates); rows `0..nf` are left
     /// untouched (they are `[0, I]`). `base` and `acc` must come from

@@ -12,6 +12,7 @@
 //!   elimination over the bristles instead of a dense LU.
 //! - [`radau`]: the three-stage Radau IIA integrator (order 5, L-stable).
 //! - [`sim`]: running a scenario, samples and the run report.
+//! - [`summary`]: a run's `summary.json`.
 //! - [`profile`]: prescribed functions of time.
 //!
 //! Why Radau IIA: MODEL.md reports that on the 13.9 mm drag a BDF solver needed
@@ -29,6 +30,7 @@ pub mod profile;
 pub mod radau;
 pub mod scenario;
 pub mod sim;
+pub mod summary;
 
 pub use error::DynamicsError;
 pub use model::Model;

@@ -18,8 +18,9 @@
 //! and solves the Schur complement on the free body coordinates; no dense inverse of
 //! the whole M is formed.
 
+use foxtail_model::contact::SWITCHING_PER_POINT;
 use foxtail_model::trig::{sin_cos, sin_cos_into};
-use foxtail_model::{ContactLaw, LinkageSpring};
+use foxtail_model::{ContactLaw, ContactMode, KinkBand, LinkageSpring};
 
 use crate::iteration::{lu_factor, lu_solve_factored, MassBlocks};
 use crate::profile::{Profile, ProfileValue};
@@ -256,6 +257,10 @@ pub struct Workspace {
     fs_br: Vec<[f64; 3]>,
     /// Tip forces of the last evaluation.
     pub tips: Vec<TipForces>,
+    /// The contact modes held by the integrator, one per contact point in
+    /// [`Model::contact_points`] order; empty: every contact follows eq. 1 and 2
+    /// directly.
+    pub modes: Vec<ContactMode>,
 }
 
 /// Cholesky factors L (lower triangle, row-major) of `L` matrices of the same size,
@@ -364,40 +369,94 @@ fn segment_corners(seg: &Segment) -> [[f64; 2]; 4] {
     [[-w, -h], [w, -h], [w, h], [-w, h]]
 }
 
+/// Penetration into the wall on `side`'s side of it and its rate (m, m/s) of a point at
+/// `pos` moving at `vel`.
+fn penetration(side: Side, wall: ProfileValue, pos: [f64; 2], vel: [f64; 2]) -> (f64, f64) {
+    match side {
+        Side::Lower => (wall.value - pos[1], wall.rate - vel[1]),
+        Side::Upper => (pos[1] - wall.value, vel[1] - wall.rate),
+    }
+}
+
 /// Normal and friction force (N, N) on a point at `pos` moving at `vel` from one wall
 /// (eq. 1 and 2): penetration into the wall on `side`'s side of it, friction against
 /// the wall's x velocity (0). The force on the point is (friction, side.sign() normal).
+/// With a `mode`, the law's smooth piece held by the integrator between events
+/// ([`ContactLaw::forces_in_mode`]); without one, the law itself.
 fn wall_contact(
     law: &ContactLaw,
     side: Side,
     wall: ProfileValue,
     pos: [f64; 2],
     vel: [f64; 2],
+    mode: Option<ContactMode>,
 ) -> (f64, f64) {
-    let (d, d_rate) = match side {
-        Side::Lower => (wall.value - pos[1], wall.rate - vel[1]),
-        Side::Upper => (pos[1] - wall.value, vel[1] - wall.rate),
-    };
-    let normal = law.normal_force_n(d, d_rate);
-    (normal, law.friction_force_n(normal, vel[0]))
+    let (d, d_rate) = penetration(side, wall, pos, vel);
+    match mode {
+        Some(mode) => law.forces_in_mode(mode, d, d_rate, vel[0]),
+        None => {
+            let normal = law.normal_force_n(d, d_rate);
+            (normal, law.friction_force_n(normal, vel[0]))
+        }
+    }
 }
 
-/// Contact force (x, y) on a body corner from both walls.
+/// Contact force (x, y) on a body corner from both walls; `modes` holds the corner's
+/// modes against the lower and the upper wall (empty: the law itself).
 fn wall_force(
     law: &ContactLaw,
     pos: [f64; 2],
     vel: [f64; 2],
     lower: ProfileValue,
     upper: Option<ProfileValue>,
+    modes: &[ContactMode],
 ) -> [f64; 2] {
     let mut f = [0.0, 0.0];
-    for (side, wall) in [(Side::Lower, Some(lower)), (Side::Upper, upper)] {
+    for (w, (side, wall)) in [(Side::Lower, Some(lower)), (Side::Upper, upper)]
+        .into_iter()
+        .enumerate()
+    {
         if let Some(wall) = wall {
-            let (normal, friction) = wall_contact(law, side, wall, pos, vel);
+            let mode = modes.get(w).copied();
+            let (normal, friction) = wall_contact(law, side, wall, pos, vel, mode);
             f = [f[0] + friction, f[1] + side.sign() * normal];
         }
     }
     f
+}
+
+/// Where a contact point is and how it moves against its wall, for the integrator's
+/// modes and switching functions ([`Model::contact_points`]).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ContactPoint {
+    /// The point's contact law; None if it cannot touch (contact off, no such wall,
+    /// joint or body contact switched off).
+    pub law: Option<ContactLaw>,
+    /// Penetration into the wall, m (positive inside).
+    pub d_m: f64,
+    /// Penetration rate, m/s.
+    pub d_rate_m_s: f64,
+    /// Slip velocity along the wall, m/s.
+    pub v_m_s: f64,
+}
+
+impl ContactPoint {
+    /// The contact law's mode at this point (Clear where the point cannot touch).
+    pub fn classify(&self) -> ContactMode {
+        match &self.law {
+            Some(law) => law.classify(self.d_m, self.d_rate_m_s, self.v_m_s),
+            None => ContactMode::default(),
+        }
+    }
+
+    /// The switching functions of `mode` at this point with the kink band `band` (all 1
+    /// where it cannot touch).
+    pub fn switching(&self, mode: ContactMode, band: KinkBand) -> [f64; SWITCHING_PER_POINT] {
+        match &self.law {
+            Some(law) => law.switching(mode, self.d_m, self.d_rate_m_s, self.v_m_s, band),
+            None => [1.0; SWITCHING_PER_POINT],
+        }
+    }
 }
 
 impl Model {
@@ -665,7 +724,11 @@ impl Model {
             }
             if let (true, Some(law)) = (self.contact_enabled, &self.body_contact) {
                 // the four corners against both walls (eq. 1 and 2), force at the corner
-                for corner in segment_corners(seg) {
+                for (c, corner) in segment_corners(seg).into_iter().enumerate() {
+                    let modes = match ws.modes.is_empty() {
+                        true => &[][..],
+                        false => &ws.modes[(s * 4 + c) * 2..(s * 4 + c) * 2 + 2],
+                    };
                     let rc = p.rotate(corner);
                     let perp = [-rc[1], rc[0]];
                     let pos = [p.r[0] + rc[0], p.r[1] + rc[1]];
@@ -673,7 +736,7 @@ impl Model {
                         p.vel[0] + p.psi_dot * perp[0],
                         p.vel[1] + p.psi_dot * perp[1],
                     ];
-                    let fe = wall_force(law, pos, vel, lower, upper);
+                    let fe = wall_force(law, pos, vel, lower, upper, modes);
                     if fe == [0.0, 0.0] {
                         continue;
                     }
@@ -733,6 +796,8 @@ impl Model {
             ws.seg_m.resize(nseg, [0.0; 6]);
         }
         ws.fs_br.resize(nbr, [0.0; 3]);
+        // the first contact point of the bristle being assembled (its link ends follow)
+        let mut point = 8 * nseg;
         for (k, br) in self.bristles.iter().enumerate() {
             let n = br.chain.n_links;
             let l = br.chain.link_length_m;
@@ -838,7 +903,9 @@ impl Model {
                     Side::Upper => upper,
                 };
                 if let Some(wall) = wall {
-                    let (normal, friction) = wall_contact(&br.contact, br.side, wall, tip, vtip);
+                    let mode = |i: usize| ws.modes.get(point + i).copied();
+                    let (normal, friction) =
+                        wall_contact(&br.contact, br.side, wall, tip, vtip, mode(n - 1));
                     fe = [friction, side * normal];
                     tipf.normal_force_n = normal;
                     tipf.friction_force_n = friction;
@@ -846,13 +913,20 @@ impl Model {
                     // wall gets exactly zero, so runs where none touches are unchanged)
                     if self.joint_contact {
                         for i in 0..n - 1 {
-                            let (nj, fj) =
-                                wall_contact(&br.contact, br.side, wall, ws.ends[i], ws.vends[i]);
+                            let (nj, fj) = wall_contact(
+                                &br.contact,
+                                br.side,
+                                wall,
+                                ws.ends[i],
+                                ws.vends[i],
+                                mode(i),
+                            );
                             ws.fends[i] = [fj, side * nj];
                         }
                     }
                 }
             }
+            point += n;
             ws.fends[n - 1] = fe;
             ws.tips[k] = tipf;
 
@@ -1381,6 +1455,69 @@ impl Model {
 
     /// Full q, q_dot and segment poses at (t, y), for the output helpers (allocates;
     /// the right-hand side uses its workspace instead).
+    /// Number of contact points: each segment corner against the lower and the upper
+    /// wall, then each link end (joints, and the tip last) of each bristle against its
+    /// wall.
+    pub fn n_contact_points(&self) -> usize {
+        8 * self.segments.len() + self.bristles.iter().map(|b| b.chain.n_links).sum::<usize>()
+    }
+
+    /// Every contact point's penetration, its rate and its slip velocity at (t, y),
+    /// into `out` (resized to [`Model::n_contact_points`]), with the law it touches by.
+    pub fn contact_points(&self, t: f64, y: &[f64], out: &mut Vec<ContactPoint>) {
+        let (q, qd, poses) = self.kinematics(t, y);
+        let (lower, upper) = self.walls(t);
+        out.clear();
+        out.resize(self.n_contact_points(), ContactPoint::default());
+        let point = |law: Option<ContactLaw>, side: Side, wall, pos, vel| {
+            let (d_m, d_rate_m_s) = penetration(side, wall, pos, vel);
+            ContactPoint {
+                law,
+                d_m,
+                d_rate_m_s,
+                v_m_s: vel[0],
+            }
+        };
+        let body_law = self.body_contact.filter(|_| self.contact_enabled);
+        for (s, seg) in self.segments.iter().enumerate() {
+            let p = &poses[s];
+            for (c, corner) in segment_corners(seg).into_iter().enumerate() {
+                let rc = p.rotate(corner);
+                let pos = [p.r[0] + rc[0], p.r[1] + rc[1]];
+                let vel = [p.vel[0] - p.psi_dot * rc[1], p.vel[1] + p.psi_dot * rc[0]];
+                out[(s * 4 + c) * 2] = point(body_law, Side::Lower, lower, pos, vel);
+                if let Some(upper) = upper {
+                    out[(s * 4 + c) * 2 + 1] = point(body_law, Side::Upper, upper, pos, vel);
+                }
+            }
+        }
+        let mut at = 8 * self.segments.len();
+        for br in &self.bristles {
+            let n = br.chain.n_links;
+            let l = br.chain.link_length_m;
+            let side = br.side.sign();
+            let p = &poses[br.segment];
+            let wall = match br.side {
+                Side::Lower => Some(lower),
+                Side::Upper => upper,
+            };
+            let rb = p.rotate(br.anchor_m);
+            let mut pos = [p.r[0] + rb[0], p.r[1] + rb[1]];
+            let mut vel = [p.vel[0] - p.psi_dot * rb[1], p.vel[1] + p.psi_dot * rb[0]];
+            for i in 0..n {
+                let (sn, cs) = sin_cos(q[br.offset + i]);
+                let w = qd[br.offset + i];
+                pos = [pos[0] - l * sn, pos[1] - l * side * cs];
+                vel = [vel[0] - l * cs * w, vel[1] + l * side * sn * w];
+                let touches = self.contact_enabled && (i == n - 1 || self.joint_contact);
+                if let (true, Some(wall)) = (touches, wall) {
+                    out[at + i] = point(Some(br.contact), br.side, wall, pos, vel);
+                }
+            }
+            at += n;
+        }
+    }
+
     fn kinematics(&self, t: f64, y: &[f64]) -> (Vec<f64>, Vec<f64>, Vec<Pose>) {
         let (mut q, mut qd, mut qdd) = (Vec::new(), Vec::new(), Vec::new());
         self.expand(t, y, &mut q, &mut qd, &mut qdd);

@@ -180,6 +180,27 @@ pub trait OdeSystem {
     fn solve_real(&mut self, _x: &mut [f64]) {}
     /// Solve `(lambda - J) (re + i im) = b` in place.
     fn solve_complex(&mut self, _re: &mut [f64], _im: &mut [f64]) {}
+    /// Number of switching functions (default 0: the right-hand side is smooth).
+    ///
+    /// A system with switching functions is piecewise smooth. It holds a *mode* that
+    /// selects the smooth piece its right-hand side (and Jacobian) use, extended beyond
+    /// the piece's region by the same formula; [`OdeSystem::lock_modes`] chooses the
+    /// mode from a state and [`OdeSystem::switching`] says where the held mode stops
+    /// describing the system. The integrator holds the mode over each step and locates
+    /// the first sign change of a switching function on the step's dense output (an
+    /// *event*); the step is cut there and the integration restarts with the mode of
+    /// the new state (see *Events* in the module docs).
+    fn n_switching(&self) -> usize {
+        0
+    }
+    /// Choose the mode for the state `(t, y)`; the right-hand side uses it until the
+    /// next call. Called at the start and at every event.
+    fn lock_modes(&mut self, _t: f64, _y: &[f64]) {}
+    /// The switching functions of the held mode at `(t, y)` into `g` (`n_switching()`
+    /// entries): each is `>= 0` while the held mode is the system's mode at `(t, y)`,
+    /// and one turns negative where the system leaves it. After `lock_modes(t, y)`
+    /// none may be negative at `(t, y)`.
+    fn switching(&mut self, _t: f64, _y: &[f64], _g: &mut [f64]) {}
 }
 
 /// Settings of the Radau IIA integrator.
@@ -323,6 +344,10 @@ pub struct IntegrationStats {
     pub last_step: f64,
     /// Smallest accepted step (s); 0 until a step has been accepted.
     pub min_step_taken: f64,
+    /// Events located (switching functions changing sign; steps cut there).
+    pub events: usize,
+    /// Evaluations of the switching functions while locating events.
+    pub event_evals: usize,
 }
 
 /// Why an integration run failed.
@@ -948,6 +973,67 @@ impl Work {
         None
     }
 
+    /// The time of the first sign change, in the step `[t_start, t]` of size `h` ending
+    /// at `y`, of the switching functions that are negative at its end (`g_new`; `g_old`
+    /// at its start, all `>= 0`): the Illinois variant of regula falsi on their minimum
+    /// along the dense output, to a bracket `[a, b]` narrower than `tol`. Returns `b`,
+    /// the first time found past the sign change, so the mode chosen there is the new
+    /// one.
+    #[allow(clippy::too_many_arguments)]
+    fn locate_event<S: OdeSystem>(
+        &mut self,
+        sys: &mut S,
+        k: &Coeffs,
+        t_start: f64,
+        t: f64,
+        h: f64,
+        y: &[f64],
+        g_old: &[f64],
+        g_new: &[f64],
+        tol: f64,
+        stats: &mut IntegrationStats,
+    ) -> f64 {
+        let crossing: Vec<usize> = (0..g_new.len()).filter(|&i| g_new[i] < 0.0).collect();
+        let min_over = |g: &[f64]| crossing.iter().map(|&i| g[i]).fold(f64::INFINITY, f64::min);
+        let (mut a, mut fa) = (t_start, min_over(g_old).max(0.0));
+        let (mut b, mut fb) = (t, min_over(g_new));
+        let mut g = vec![0.0; g_new.len()];
+        let mut side = 0i8;
+        let mut iterations = 0usize;
+        while b - a > tol && iterations < 200 {
+            iterations += 1;
+            // regula falsi, with a bisection every fourth try as a guard
+            let mut c = if iterations % 4 == 0 || fa - fb <= 0.0 {
+                0.5 * (a + b)
+            } else {
+                (a * fb - b * fa) / (fb - fa)
+            };
+            // keep clear of the ends so the bracket shrinks
+            let margin = 0.25 * tol;
+            c = c.clamp(a + margin, b - margin);
+            self.dense(k, c, t, h, y);
+            sys.switching(c, &self.ysample, &mut g);
+            stats.event_evals += 1;
+            let fc = min_over(&g);
+            if fc < 0.0 {
+                b = c;
+                fb = fc;
+                if side == -1 {
+                    fa *= 0.5;
+                }
+                side = -1;
+            } else {
+                a = c;
+                fa = fc;
+                if side == 1 {
+                    fb *= 0.5;
+                }
+                side = 1;
+            }
+        }
+        b
+    }
+
     /// Dense output at `ts` from the last accepted step ending at `(t, y)` with size `h`.
     fn dense(&mut self, k: &Coeffs, ts: f64, t: f64, h: f64, y: &[f64]) {
         let s = (ts - t) / h;
@@ -1098,6 +1184,14 @@ pub fn integrate<S: OdeSystem>(
 
     if !all_finite(&y) {
         fail!(IntegrationError::NonFinite { t });
+    }
+    // switching functions at the start of the step (`g_old`) and its end (`g_new`)
+    let nsw = sys.n_switching();
+    let mut g_old = vec![0.0; nsw];
+    let mut g_new = vec![0.0; nsw];
+    if nsw > 0 {
+        sys.lock_modes(t, &y);
+        sys.switching(t, &y, &mut g_old);
     }
     sys.rhs(t, &y, &mut w.fx);
     stats.rhs_evals += 1;
@@ -1383,6 +1477,7 @@ pub fn integrate<S: OdeSystem>(
             hacc = h;
             erracc = err.max(1e-2);
             hold = h;
+            let t_step_start = t;
             t = xph;
             for i in 0..n {
                 y[i] += w.z3[i];
@@ -1405,6 +1500,35 @@ pub fn integrate<S: OdeSystem>(
             }
             w.update_scal(&y);
 
+            // An event in the step: the earliest sign change of the switching functions
+            // that ended it negative, on the dense output (which follows the held
+            // mode's smooth piece, the system's own right-hand side up to the event).
+            let mut event = None;
+            if nsw > 0 {
+                sys.switching(t, &y, &mut g_new);
+                if g_new.iter().any(|g| *g < 0.0) {
+                    // to a fraction of the step tied to its error control: a hundredth
+                    // of rtol' (so a jump of the right-hand side located late by the
+                    // tolerance moves the state by well under the step's error)
+                    let tol =
+                        (0.01 * w.rtol * (t - t_step_start)).max(4.0 * f64::EPSILON * t.abs());
+                    event = Some(w.locate_event(
+                        sys,
+                        &k,
+                        t_step_start,
+                        t,
+                        hold,
+                        &y,
+                        &g_old,
+                        &g_new,
+                        tol,
+                        &mut stats,
+                    ));
+                } else {
+                    std::mem::swap(&mut g_old, &mut g_new);
+                }
+            }
+
             if let Some(ts) = w.emit_samples(
                 &k,
                 t,
@@ -1412,7 +1536,7 @@ pub fn integrate<S: OdeSystem>(
                 &y,
                 sample_times,
                 &mut next_sample,
-                t,
+                event.unwrap_or(t),
                 &mut on_sample,
             ) {
                 return Ok(Solution {
@@ -1421,6 +1545,43 @@ pub fn integrate<S: OdeSystem>(
                     stats,
                     stopped: true,
                 });
+            }
+            if let Some(te) = event {
+                // cut the step at the event and restart from there in the new mode,
+                // as from a first step: Newton from zero, fresh Jacobian and
+                // factorisations, the refined error estimate
+                w.dense(&k, te, t, hold, &y);
+                y.copy_from_slice(&w.ysample);
+                t = te;
+                stats.events += 1;
+                sys.lock_modes(t, &y);
+                sys.switching(t, &y, &mut g_old);
+                w.update_scal(&y);
+                on_step(t, &y, &stats);
+                sys.rhs(t, &y, &mut w.fx);
+                stats.rhs_evals += 1;
+                if !all_finite(&w.fx) {
+                    fail!(IntegrationError::NonFinite { t });
+                }
+                first = true;
+                reject = false;
+                caljac = false;
+                need = Need::Jacobian;
+                h = hnew.min(hmax);
+                last = false;
+                if t + h * 1.0001 >= t_end {
+                    h = t_end - t;
+                    last = true;
+                    if h <= 10.0 * f64::EPSILON * t_end.abs() {
+                        return Ok(Solution {
+                            t: t_end,
+                            y,
+                            stats,
+                            stopped: false,
+                        });
+                    }
+                }
+                continue;
             }
             on_step(t, &y, &stats);
             caljac = false;

@@ -251,6 +251,13 @@ pub struct SimulationConfig {
     /// reaches a wall nothing changes.
     #[serde(default = "yes")]
     pub joint_wall_contact: bool,
+    /// Locate every switching point of the contact law (touch-down and lift-off,
+    /// the clamp, and the corners |v| = gamma of eq. 2's sat) as an integrator event
+    /// and hold each contact's smooth piece between events (default true), so no step
+    /// straddles a kink or a jump of the right-hand side. false evaluates eq. 1 and 2
+    /// directly inside the steps (the same physics; for comparisons).
+    #[serde(default = "yes")]
+    pub contact_events: bool,
     /// Switch contact off (conservation tests).
     #[serde(default = "yes")]
     pub contact: bool,

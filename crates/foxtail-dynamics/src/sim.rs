@@ -12,7 +12,9 @@ use faer::c64;
 
 use crate::iteration::BlockIteration;
 use crate::jacobian::StructuredJacobian;
-use crate::model::{Model, TipForces, Workspace};
+use foxtail_model::{ContactMode, FrictionMode, KinkBand, NormalMode};
+
+use crate::model::{ContactPoint, Model, TipForces, Workspace};
 use crate::radau::{integrate, Control, IntegrationStats, OdeSystem, RadauSettings};
 use crate::scenario::{SimulationConfig, SteadySlideStop, MAX_SAMPLES};
 use crate::DynamicsError;
@@ -38,6 +40,78 @@ pub struct RobotOde<'a> {
     /// is still in `ws`), for the Jacobian that follows it.
     last_t: f64,
     last_y: Vec<f64>,
+    /// Locate the contact law's switching points as integrator events and hold each
+    /// contact's smooth piece between them ([`OdeSystem::n_switching`]); false: the
+    /// right-hand side evaluates eq. 1 and 2 directly (default false here, true in
+    /// [`simulate`] unless the scenario says otherwise).
+    pub contact_events: bool,
+    /// How far past a kink of the law a held piece may run before the switch is an
+    /// event ([`KinkBand`]; [`simulate`] ties it to the tolerances).
+    pub kink_band: KinkBand,
+    /// The held mode of every contact point ([`Model::contact_points`] order).
+    modes: Vec<ContactMode>,
+    /// Each point's last friction switch (time, from, to), to catch a point riding a
+    /// corner of sat.
+    last_switch: Vec<Option<(f64, FrictionMode, FrictionMode)>>,
+    points: Vec<ContactPoint>,
+    /// The bristle tips' changes of state at the located events, in time order.
+    pub tip_events: Vec<TipEvent>,
+    /// Each bristle tip's state when the modes were first chosen.
+    pub initial_tip_states: Vec<TipState>,
+    /// Located events of any contact point (tips, joints, body corners).
+    pub point_events: usize,
+}
+
+/// A contact point whose friction switch (stick to slip or back) reverses within this
+/// time of the previous one, s, is riding a corner of eq. 2's sat (loaded at the
+/// friction limit, creeping at |v| = gamma, with a ripple far faster than any motion
+/// the outputs resolve): it is put on eq. 2 itself, kink and all, until its slip speed
+/// leaves the corner ([`FrictionMode::Corner`]), instead of restarting the integrator
+/// at every ripple. The gaits' genuine stick and slip phases last milliseconds.
+pub const CORNER_CHATTER_S: f64 = 1e-5;
+
+/// What a bristle tip is doing against its wall.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TipState {
+    /// Off the wall (no normal force).
+    Free,
+    /// Pressed and held: slip speed below the characteristic velocity (eq. 2's linear
+    /// part of sat).
+    Stuck,
+    /// Pressed and sliding forward at or above the characteristic velocity.
+    SlidingForward,
+    /// Pressed and sliding backward.
+    SlidingBackward,
+    /// Pressed and loaded at the friction limit, creeping at about the characteristic
+    /// velocity (riding a corner of sat, see [`CORNER_CHATTER_S`]).
+    AtLimit,
+}
+
+impl TipState {
+    fn of(mode: ContactMode) -> TipState {
+        match (mode.normal, mode.friction) {
+            (NormalMode::Pressing, FrictionMode::Stick) => TipState::Stuck,
+            (NormalMode::Pressing, FrictionMode::SlipForward) => TipState::SlidingForward,
+            (NormalMode::Pressing, FrictionMode::SlipBackward) => TipState::SlidingBackward,
+            (NormalMode::Pressing, FrictionMode::Rounded) => TipState::Stuck,
+            (NormalMode::Pressing, FrictionMode::Corner) => TipState::AtLimit,
+            _ => TipState::Free,
+        }
+    }
+}
+
+/// A bristle tip's change of state, at an event the integrator located.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct TipEvent {
+    /// Time, s.
+    pub t_s: f64,
+    /// Bristle index.
+    pub bristle: usize,
+    /// The state before.
+    pub from: TipState,
+    /// The state after.
+    pub to: TipState,
 }
 
 impl<'a> RobotOde<'a> {
@@ -54,7 +128,59 @@ impl<'a> RobotOde<'a> {
             it: BlockIteration::for_model(model),
             last_t: f64::NAN,
             last_y: Vec::new(),
+            contact_events: false,
+            kink_band: KinkBand::default(),
+            modes: Vec::new(),
+            last_switch: Vec::new(),
+            points: Vec::new(),
+            tip_events: Vec::new(),
+            initial_tip_states: Vec::new(),
+            point_events: 0,
         }
+    }
+
+    /// Put a pressing point whose friction switch reverses within
+    /// [`CORNER_CHATTER_S`] of the last one on eq. 2 itself ([`FrictionMode::Corner`])
+    /// until its slip speed is clear of the corner, and keep points already there.
+    fn catch_corner_riders(&mut self, t: f64, new: &mut [ContactMode]) {
+        for (i, m) in new.iter_mut().enumerate() {
+            let old = self.modes[i];
+            let pressing = old.normal == NormalMode::Pressing && m.normal == NormalMode::Pressing;
+            if !pressing {
+                self.last_switch[i] = None;
+                continue;
+            }
+            if old.friction == FrictionMode::Corner {
+                let s = self.points[i].v_m_s
+                    / self.points[i]
+                        .law
+                        .map_or(1.0, |l| l.characteristic_velocity_m_s);
+                if (s.abs() - 1.0).abs() < foxtail_model::contact::CORNER_ZONE {
+                    m.friction = FrictionMode::Corner;
+                } else {
+                    self.last_switch[i] = None;
+                }
+                continue;
+            }
+            if old.friction == m.friction {
+                continue;
+            }
+            let reverses = matches!(self.last_switch[i], Some((t0, from, to))
+                if from == m.friction && to == old.friction && t - t0 < CORNER_CHATTER_S);
+            self.last_switch[i] = Some((t, old.friction, m.friction));
+            if reverses {
+                m.friction = FrictionMode::Corner;
+            }
+        }
+    }
+
+    /// Each bristle tip's contact point index.
+    fn tip_points(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
+        let mut at = 8 * self.model.segments.len();
+        self.model.bristles.iter().enumerate().map(move |(k, b)| {
+            at += b.chain.n_links;
+            (k, at - 1)
+        })
     }
 
     /// Accelerations at (t, y) into `acc`, the factorised mass matrix left in `ws`;
@@ -139,6 +265,54 @@ impl OdeSystem for RobotOde<'_> {
     fn solve_complex(&mut self, re: &mut [f64], im: &mut [f64]) {
         self.it.solve_complex(re, im);
     }
+
+    fn n_switching(&self) -> usize {
+        if self.contact_events {
+            foxtail_model::contact::SWITCHING_PER_POINT * self.model.n_contact_points()
+        } else {
+            0
+        }
+    }
+
+    fn lock_modes(&mut self, t: f64, y: &[f64]) {
+        self.model.contact_points(t, y, &mut self.points);
+        let mut new: Vec<ContactMode> = self.points.iter().map(|p| p.classify()).collect();
+        if self.modes.len() == new.len() {
+            self.catch_corner_riders(t, &mut new);
+        } else {
+            self.last_switch = vec![None; new.len()];
+            let tips: Vec<usize> = self.tip_points().map(|(_, i)| i).collect();
+            self.initial_tip_states = tips.iter().map(|&i| TipState::of(new[i])).collect();
+        }
+        if !self.modes.is_empty() {
+            self.point_events += new.iter().zip(&self.modes).filter(|(a, b)| a != b).count();
+            let tips: Vec<(usize, usize)> = self.tip_points().collect();
+            for (bristle, i) in tips {
+                let (from, to) = (TipState::of(self.modes[i]), TipState::of(new[i]));
+                if from != to {
+                    self.tip_events.push(TipEvent {
+                        t_s: t,
+                        bristle,
+                        from,
+                        to,
+                    });
+                }
+            }
+        }
+        self.ws.modes.clone_from(&new);
+        self.sj.set_modes(&new);
+        self.modes = new;
+        // the cached right-hand side was on the old piece
+        self.last_t = f64::NAN;
+    }
+
+    fn switching(&mut self, t: f64, y: &[f64], g: &mut [f64]) {
+        self.model.contact_points(t, y, &mut self.points);
+        let per = foxtail_model::contact::SWITCHING_PER_POINT;
+        for (i, (p, m)) in self.points.iter().zip(&self.modes).enumerate() {
+            g[per * i..per * (i + 1)].copy_from_slice(&p.switching(*m, self.kink_band));
+        }
+    }
 }
 
 /// One output sample.
@@ -191,6 +365,12 @@ pub struct RunReport {
     /// Why the run ended: "duration", "steady_slide", "interrupted" (see
     /// [`set_thread_stop_flag`]) or an error message.
     pub ended: String,
+    /// Contact events located (a contact point changing the piece of eq. 1 or 2 it is
+    /// on: touch-down, lift-off, the clamp, stick and slip), each a restart of the
+    /// integrator.
+    pub contact_events: usize,
+    /// Switching-function evaluations spent locating them.
+    pub event_evals: usize,
 }
 
 impl RunReport {
@@ -206,6 +386,8 @@ impl RunReport {
             t_end_s: t_end,
             min_step_s: s.min_step_taken,
             ended,
+            contact_events: s.events,
+            event_evals: s.event_evals,
         }
     }
 }
@@ -223,6 +405,35 @@ pub struct Run {
     pub report: RunReport,
     /// The failure, if the integrator stopped early.
     pub error: Option<DynamicsError>,
+    /// The bristle tips' changes of state (touch-down, lift-off, stick, slip) at the
+    /// events the integrator located, in time order (empty without
+    /// `simulation.contact_events`).
+    pub tip_events: Vec<TipEvent>,
+    /// Each bristle tip's state at the start (empty without
+    /// `simulation.contact_events`).
+    pub initial_tip_states: Vec<TipState>,
+}
+
+impl Run {
+    /// Each bristle tip's states over the run as (from s, to s, state) intervals, from
+    /// the located events (empty without `simulation.contact_events`).
+    pub fn tip_state_intervals(&self) -> Vec<Vec<(f64, f64, TipState)>> {
+        let t_end = self.report.t_end_s;
+        let mut out: Vec<Vec<(f64, f64, TipState)>> = self
+            .initial_tip_states
+            .iter()
+            .map(|&s| vec![(0.0, t_end, s)])
+            .collect();
+        for e in &self.tip_events {
+            if let Some(list) = out.get_mut(e.bristle) {
+                if let Some(last) = list.last_mut() {
+                    last.1 = e.t_s;
+                }
+                list.push((e.t_s, t_end, e.to));
+            }
+        }
+        out
+    }
 }
 
 /// Integrator settings from the scenario: per-component tolerances (positions and
@@ -295,6 +506,14 @@ pub fn simulate(
         .filter(|t| *t <= sim.duration_s)
         .collect();
     let mut ode = RobotOde::new(model);
+    ode.contact_events = sim.contact_events;
+    // a held piece may run past a kink by the integrator's own relative error in
+    // friction (rtol mu_k N) and by the force of a position-tolerance-deep contact
+    // in normal force, before leaving it is an event
+    ode.kink_band = KinkBand {
+        corner: sim.rtol,
+        clamp_penetration_m: sim.atol_position_m,
+    };
     // Scenario validation bounds the count by MAX_SAMPLES; the cap keeps an
     // unvalidated config from reserving more than that up front.
     let reserve = times.len().min(MAX_SAMPLES);
@@ -363,6 +582,8 @@ pub fn simulate(
         |t, _y, _stats| progress(t),
     );
     let wall = start.elapsed().as_secs_f64();
+    let tip_events = std::mem::take(&mut ode.tip_events);
+    let initial_tip_states = std::mem::take(&mut ode.initial_tip_states);
     match result {
         Ok(sol) => Run {
             samples,
@@ -381,6 +602,8 @@ pub fn simulate(
                 },
             ),
             error: None,
+            tip_events,
+            initial_tip_states,
         },
         Err(f) => {
             let err = DynamicsError::Integration {
@@ -393,6 +616,8 @@ pub fn simulate(
                 y_end: f.y.clone(),
                 report: RunReport::from_stats(&f.stats, wall, f.t, err.to_string()),
                 error: Some(err),
+                tip_events,
+                initial_tip_states,
             }
         }
     }

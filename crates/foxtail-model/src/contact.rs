@@ -102,11 +102,12 @@ impl ContactLaw {
         }
     }
 
-    /// The damping's fade-in factor min(1, d / delta) (1 when delta = 0).
+    /// The damping's fade-in factor clamp(d / delta, 0, 1) (1 when delta = 0).
     #[inline]
     fn damping_fade(&self, d_m: f64) -> f64 {
-        if d_m < self.damping_onset_m {
-            d_m / self.damping_onset_m
+        if self.damping_onset_m > 0.0 && d_m < self.damping_onset_m {
+            // 0 out of the wall (only a pressing piece extended past d = 0 asks)
+            d_m.max(0.0) / self.damping_onset_m
         } else {
             1.0
         }
@@ -166,6 +167,184 @@ impl ContactLaw {
     pub fn penetration_for_force_m(&self, normal_n: f64) -> f64 {
         normal_n / self.stiffness_n_per_m
     }
+}
+
+/// Which smooth piece of eq. 1 a contact point is on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum NormalMode {
+    /// Clear of the wall (d <= 0): N = 0.
+    #[default]
+    Clear,
+    /// In the wall but separating faster than the spring pushes (d > 0 and
+    /// K_G d + B_G d_dot <= 0): the clamp holds N = 0 (a wall never pulls).
+    Clamped,
+    /// Pressing: N = K_G d + B_G d_dot > 0 (eq. 1).
+    Pressing,
+}
+
+/// Which smooth piece of eq. 2's sat a pressing contact point is on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FrictionMode {
+    /// |v| < gamma: sat(v / gamma) = v / gamma, the tip held by a stiff linear damper.
+    #[default]
+    Stick,
+    /// v >= gamma: sat = 1, the full Coulomb force against forward slip.
+    SlipForward,
+    /// v <= -gamma: sat = -1.
+    SlipBackward,
+    /// The corners are rounded ([`ContactLaw::corner_rounding`] > 0): one C1 piece, no
+    /// friction switching.
+    Rounded,
+    /// Riding a corner: eq. 2 itself, sat with its kink, for a point whose slip speed
+    /// hovers at |v| = gamma (a tip loaded at the friction limit creeps there and its
+    /// ripple would cross the corner many times a microsecond). Never chosen by
+    /// [`ContactLaw::classify`]; the integrator's caller sets it on a point that
+    /// chatters, and the point leaves it once |v| is `CORNER_ZONE` away from gamma.
+    Corner,
+}
+
+/// Half-width of the zone about |v| = gamma a [`FrictionMode::Corner`] point stays in,
+/// in units of gamma: it leaves once stuck below 0.5 gamma or sliding above 1.5 gamma.
+pub const CORNER_ZONE: f64 = 0.5;
+
+/// The smooth piece of eq. 1 and eq. 2 a contact point is on. Held fixed over an
+/// integrator step, it makes the contact force a smooth function of the state (each
+/// piece extended beyond its region by the same formula), so no step straddles a kink
+/// or a jump; switching functions ([`ContactLaw::switching`]) tell where the piece
+/// stops being the law. The physics is eq. 1 and eq. 2 exactly: wherever the mode is
+/// the one [`ContactLaw::classify`] gives, [`ContactLaw::forces_in_mode`] equals
+/// [`ContactLaw::normal_force_n`] and [`ContactLaw::friction_force_n`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct ContactMode {
+    /// The normal force's piece.
+    pub normal: NormalMode,
+    /// The friction's piece (meaningful only while pressing).
+    pub friction: FrictionMode,
+}
+
+/// Number of switching functions of one contact point ([`ContactLaw::switching`]).
+pub const SWITCHING_PER_POINT: usize = 3;
+
+impl ContactLaw {
+    /// The elastic plus damping term of eq. 1 before the clamp, N (with the optional
+    /// damping onset).
+    #[inline]
+    fn spring_damper_n(&self, d_m: f64, d_rate_m_s: f64) -> f64 {
+        self.stiffness_n_per_m * d_m + self.damping_n_s_per_m * self.damping_fade(d_m) * d_rate_m_s
+    }
+
+    /// The mode the law is in at penetration `d_m`, penetration rate `d_rate_m_s` and
+    /// slip velocity `v_m_s`.
+    pub fn classify(&self, d_m: f64, d_rate_m_s: f64, v_m_s: f64) -> ContactMode {
+        let normal = if d_m <= 0.0 {
+            NormalMode::Clear
+        } else if self.spring_damper_n(d_m, d_rate_m_s) > 0.0 {
+            NormalMode::Pressing
+        } else {
+            NormalMode::Clamped
+        };
+        let s = v_m_s / self.characteristic_velocity_m_s;
+        let friction = if self.corner_rounding > 0.0 {
+            FrictionMode::Rounded
+        } else if s >= 1.0 {
+            FrictionMode::SlipForward
+        } else if s <= -1.0 {
+            FrictionMode::SlipBackward
+        } else {
+            FrictionMode::Stick
+        };
+        ContactMode { normal, friction }
+    }
+
+    /// Normal and friction force (N, N) of eq. 1 and 2 on the piece `mode`, extended
+    /// smoothly beyond it: a pressing point keeps N = K_G d + B_G d_dot even where that
+    /// turns negative, a sticking one keeps sat(s) = s past |s| = 1.
+    #[inline]
+    pub fn forces_in_mode(
+        &self,
+        mode: ContactMode,
+        d_m: f64,
+        d_rate_m_s: f64,
+        v_m_s: f64,
+    ) -> (f64, f64) {
+        if mode.normal != NormalMode::Pressing {
+            return (0.0, 0.0);
+        }
+        let normal = self.spring_damper_n(d_m, d_rate_m_s);
+        let s = v_m_s / self.characteristic_velocity_m_s;
+        let sat = match mode.friction {
+            FrictionMode::Stick => s,
+            FrictionMode::SlipForward => 1.0,
+            FrictionMode::SlipBackward => -1.0,
+            FrictionMode::Rounded => rounded_saturate(s, self.corner_rounding).0,
+            FrictionMode::Corner => rounded_saturate(s, self.corner_rounding).0,
+        };
+        (normal, -self.mu_k * normal * sat)
+    }
+
+    /// The switching functions of the piece `mode` at (d, d_dot, v), written so that
+    /// every one is >= 0 while `mode` is the law's mode there (or within `band` of it,
+    /// at a kink) and one turns negative where the point leaves it: touch-down (d = 0,
+    /// from a clear point), the clamp engaging or releasing (K_G d + B_G d_dot = 0)
+    /// and lift-off (d = 0, from a clamped point), and the corners of sat (v =
+    /// +-gamma, in units of gamma). Unused entries are 1.
+    pub fn switching(
+        &self,
+        mode: ContactMode,
+        d_m: f64,
+        d_rate_m_s: f64,
+        v_m_s: f64,
+        band: KinkBand,
+    ) -> [f64; SWITCHING_PER_POINT] {
+        let mut g = [1.0; SWITCHING_PER_POINT];
+        // the normal force's functions in N (d in units of K_G d)
+        let kd = self.stiffness_n_per_m * d_m;
+        let p = self.spring_damper_n(d_m, d_rate_m_s);
+        let clamp_n = self.stiffness_n_per_m * band.clamp_penetration_m;
+        let e = band.corner;
+        match mode.normal {
+            NormalMode::Clear => g[0] = -kd,
+            NormalMode::Clamped => {
+                g[0] = kd;
+                g[1] = clamp_n - p;
+            }
+            NormalMode::Pressing => {
+                // the clamp engaging; d = 0 too, which a pressing point reaches only
+                // through p = 0 but which keeps the piece honest after any jump
+                g[0] = (p + clamp_n).min(kd);
+                let s = v_m_s / self.characteristic_velocity_m_s;
+                match mode.friction {
+                    FrictionMode::Stick => {
+                        g[1] = 1.0 + e - s;
+                        g[2] = 1.0 + e + s;
+                    }
+                    FrictionMode::SlipForward => g[1] = s - 1.0 + e,
+                    FrictionMode::SlipBackward => g[1] = -1.0 + e - s,
+                    FrictionMode::Rounded => {}
+                    FrictionMode::Corner => g[1] = CORNER_ZONE - (s.abs() - 1.0).abs(),
+                }
+            }
+        }
+        g
+    }
+}
+
+/// How far past a *kink* of eq. 1 or 2 (a point where the force is continuous but its
+/// slope is not) a held piece may run before leaving it counts as an event: past the
+/// corners |v| = gamma of sat by `corner` (units of gamma), past the clamp N = 0 by the
+/// force of a `clamp_penetration_m` deep contact (K_G times it). Within the band the
+/// held piece differs from the law by at most `corner` mu_k N in friction and K_G
+/// `clamp_penetration_m` in normal force; the touch-down (where eq. 1 jumps by
+/// B_G d_dot) has no band. A tip loaded at the friction limit creeps at |v| = gamma,
+/// and a lightly pressed one in the wall rides N = 0: both sit on a kink, and without
+/// a band every ripple of their motion would be an event (Zeno-like restarts, millions
+/// in a press-release run). Zero (the default) switches at the kinks exactly.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct KinkBand {
+    /// Half-width of the band about |v| = gamma, in units of gamma.
+    pub corner: f64,
+    /// The band about the clamp, as a penetration, m (force K_G times it).
+    pub clamp_penetration_m: f64,
 }
 
 /// sat(s) = clamp(s, -1, 1), the regularised sign of eq. 2.
@@ -293,6 +472,122 @@ mod tests {
         let (_, dfdv) = law.friction_force_partials(0.01, v);
         assert!((fd - dfdv).abs() < 1e-6 * dfdv.abs(), "{fd} vs {dfdv}");
         assert!(ContactLaw::default().with_corner_rounding(1.0).is_err());
+    }
+
+    #[test]
+    fn modes_give_the_law_where_they_hold_and_switch_where_it_changes_piece() {
+        let exact = ContactLaw::default();
+        let onset = exact.with_damping_onset(1e-7).unwrap();
+        let rounded = exact.with_corner_rounding(0.2).unwrap();
+        let ds = [-1e-6, -1e-9, 0.0, 2e-8, 1e-7, 3e-6];
+        let rates = [-0.05, -1e-3, 0.0, 1e-4, 0.02];
+        let vs = [-3e-6, -1e-6, -0.4e-6, 0.0, 0.7e-6, 1e-6, 2e-6, 0.1];
+        let mut seen = std::collections::HashSet::new();
+        for law in [exact, onset, rounded] {
+            for &d in &ds {
+                for &r in &rates {
+                    for &v in &vs {
+                        let mode = law.classify(d, r, v);
+                        seen.insert(format!("{mode:?}"));
+                        // on its own piece the mode is eq. 1 and eq. 2 exactly
+                        let (n, f) = law.forces_in_mode(mode, d, r, v);
+                        let n_law = law.normal_force_n(d, r);
+                        assert_eq!(n, n_law, "{mode:?} d {d} r {r}");
+                        let f_law = law.friction_force_n(n_law, v);
+                        assert!((f - f_law).abs() <= 1e-15 * f_law.abs(), "{f} vs {f_law}");
+                        // and none of its switching functions is negative there
+                        let g = law.switching(mode, d, r, v, KinkBand::default());
+                        assert!(g.iter().all(|g| *g >= 0.0), "{mode:?}: {g:?}");
+                        // every other mode is told apart by a negative function
+                        // unless it gives the same forces (a clamped and a clear point)
+                        for other in all_modes() {
+                            if other == mode {
+                                continue;
+                            }
+                            let same = law.forces_in_mode(other, d, r, v) == (n, f);
+                            let g = law.switching(other, d, r, v, KinkBand::default());
+                            let flagged = g.iter().any(|g| *g < 0.0);
+                            // (on a piece's boundary, d = 0 exactly, either side holds)
+                            let boundary = g.contains(&0.0);
+                            assert!(
+                                same || flagged || boundary,
+                                "{other:?} at {mode:?}: d {d} r {r} v {v}"
+                            );
+                        }
+                    }
+                }
+            }
+        }
+        // the grid reaches every piece
+        assert!(seen.len() >= 7, "{seen:?}");
+        // the switching functions cross zero where the law changes piece
+        let g = exact.switching(ContactMode::default(), 1e-9, 0.0, 0.0, KinkBand::default());
+        assert!(g[0] < 0.0, "touch-down: {g:?}");
+        let stick = ContactMode {
+            normal: NormalMode::Pressing,
+            friction: FrictionMode::Stick,
+        };
+        assert!(exact.switching(stick, 1e-6, 0.0, 1.01e-6, KinkBand::default())[1] < 0.0);
+        assert!(exact.switching(stick, 1e-6, 0.0, -1.01e-6, KinkBand::default())[2] < 0.0);
+        assert!(
+            exact.switching(stick, 1e-6, -1.0, 0.0, KinkBand::default())[0] < 0.0,
+            "clamp"
+        );
+    }
+
+    #[test]
+    fn a_kink_band_delays_the_switch_by_its_width_and_no_more() {
+        let law = ContactLaw::default();
+        let band = KinkBand {
+            corner: 1e-3,
+            clamp_penetration_m: 1e-9,
+        };
+        let stick = ContactMode {
+            normal: NormalMode::Pressing,
+            friction: FrictionMode::Stick,
+        };
+        let slip = ContactMode {
+            friction: FrictionMode::SlipForward,
+            ..stick
+        };
+        let g = |m, d, r, s: f64| law.switching(m, d, r, s * 1e-6, band);
+        // stick holds to s = 1 + band, slip down to s = 1 - band
+        assert!(g(stick, 1e-6, 0.0, 1.0009)[1] > 0.0);
+        assert!(g(stick, 1e-6, 0.0, 1.0011)[1] < 0.0);
+        assert!(g(slip, 1e-6, 0.0, 0.9991)[1] > 0.0);
+        assert!(g(slip, 1e-6, 0.0, 0.9989)[1] < 0.0);
+        // the clamp: pressing holds to N = -K_G 1e-9 = -1e-5 N, clamped to +1e-5 N
+        let clamped = ContactMode {
+            normal: NormalMode::Clamped,
+            ..stick
+        };
+        let rate = |n: f64| (n - 1e4 * 1e-6) / 75.0; // d_dot giving N = n at d = 1 um
+        assert!(g(stick, 1e-6, rate(-0.9e-5), 0.0)[0] > 0.0);
+        assert!(g(stick, 1e-6, rate(-1.1e-5), 0.0)[0] < 0.0);
+        assert!(g(clamped, 1e-6, rate(0.9e-5), 0.0)[1] > 0.0);
+        assert!(g(clamped, 1e-6, rate(1.1e-5), 0.0)[1] < 0.0);
+        // no band at touch-down
+        assert!(g(ContactMode::default(), 1e-12, 0.0, 0.0)[0] < 0.0);
+        // the held piece's force error within the band is at most the band's
+        let (_, f_held) = law.forces_in_mode(stick, 1e-6, 0.0, 1.001e-6);
+        let f_law = law.friction_force_n(law.normal_force_n(1e-6, 0.0), 1.001e-6);
+        assert!((f_held - f_law).abs() <= 1.0001e-3 * f_law.abs());
+    }
+
+    fn all_modes() -> Vec<ContactMode> {
+        let mut out = vec![];
+        for normal in [NormalMode::Clear, NormalMode::Clamped, NormalMode::Pressing] {
+            for friction in [
+                FrictionMode::Stick,
+                FrictionMode::SlipForward,
+                FrictionMode::SlipBackward,
+                FrictionMode::Rounded,
+                FrictionMode::Corner,
+            ] {
+                out.push(ContactMode { normal, friction });
+            }
+        }
+        out
     }
 
     #[test]

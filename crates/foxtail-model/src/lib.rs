@@ -27,7 +27,7 @@ pub mod trig;
 
 pub use bristle::{BristleGeometry, LinkageSpring};
 pub use config::{BristleSetup, BristleSetupConfig, TABLE1_JSON};
-pub use contact::ContactLaw;
+pub use contact::{ContactLaw, ContactMode, FrictionMode, KinkBand, NormalMode};
 pub use error::ModelError;
 pub use material::Material;
 

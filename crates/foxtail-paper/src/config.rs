@@ -334,6 +334,20 @@ pub struct GaitStudy {
     /// An optional strip of frames: the run label and (time s, caption) frames.
     #[serde(default)]
     pub strip: Option<GaitStrip>,
+    /// Run every scenario a second time with these `--set` overrides and report its
+    /// steady travel beside (no checks use it): the contact law a result replaced.
+    #[serde(default)]
+    pub compare_law: Option<CompareLaw>,
+}
+
+/// A second contact law every run of a gait study is repeated with.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CompareLaw {
+    /// What the law is, for the tables (e.g. "0.1 mm/s, corners rounded 20 %").
+    pub label: String,
+    /// The `--set` overrides that select it.
+    pub sets: Vec<String>,
 }
 
 /// Frames of a strip.
@@ -517,6 +531,11 @@ impl StudyConfig {
                         }
                     }
                 }
+                if let Some(c) = &s.compare_law {
+                    if c.sets.is_empty() {
+                        return err("study.compare_law.sets", "must list at least one override");
+                    }
+                }
                 if let Some(st) = &s.strip {
                     if !known(&st.run) {
                         return err("study.strip.run", "must name one of `study.runs`");
@@ -541,7 +560,7 @@ impl StudyConfig {
             StudyKind::PressRelease(s) => 1 + s.controls.len(),
             StudyKind::PressDepth(s) => s.lengths_mm.len() * s.peak_forces_n.len(),
             StudyKind::BristleCount(s) => s.scenarios.len(),
-            StudyKind::Gait(s) => s.runs.len(),
+            StudyKind::Gait(s) => s.runs.len() * (1 + usize::from(s.compare_law.is_some())),
         }) as u64
     }
 }

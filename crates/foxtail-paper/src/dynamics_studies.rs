@@ -777,12 +777,24 @@ pub fn gait(
     root: &Path,
     tick: &(dyn Fn() + Sync),
 ) -> Result<StudyOutput, PaperError> {
-    let jobs: Vec<_> = s
+    // the runs, then (with `compare_law`) each again under the other law
+    const COMPARE: &str = "\u{0}compare";
+    let mut jobs: Vec<_> = s
         .runs
         .iter()
         .map(|r| (r.scenario.clone(), vec![], r.label.clone()))
         .collect();
-    let runs = run_all(root, &jobs, tick)?;
+    if let Some(c) = &s.compare_law {
+        jobs.extend(s.runs.iter().map(|r| {
+            (
+                r.scenario.clone(),
+                c.sets.clone(),
+                format!("{}{COMPARE}", r.label),
+            )
+        }));
+    }
+    let mut runs = run_all(root, &jobs, tick)?;
+    let compared: Vec<ScenarioRun> = runs.split_off(s.runs.len());
     let mut out = StudyOutput::default();
     let find = |l: &str| {
         runs.iter()
@@ -809,12 +821,23 @@ pub fn gait(
             .map(|v| v * 1e3)
             .collect();
         let rep = &r.run.report;
+        let other = compared
+            .iter()
+            .find(|c| c.label == format!("{}{COMPARE}", r.label));
+        let other_steady = other.map(steady_mm).transpose()?;
         out.number(
             &r.label,
             json!({
                 "scenario": r.file,
                 "travel_per_cycle_mm": per,
                 "steady_travel_per_cycle_mm": steady_mm(r)?,
+                "compare_law": s.compare_law.as_ref().map(|c| json!({
+                    "label": c.label,
+                    "sets": c.sets,
+                    "steady_travel_per_cycle_mm": other_steady,
+                    "wall_time_s": other.map(|o| o.run.report.wall_time_s),
+                })),
+                "contact_events": rep.contact_events,
                 "steps": rep.steps,
                 "wall_time_s": rep.wall_time_s,
                 "simulated_s": rep.t_end_s,

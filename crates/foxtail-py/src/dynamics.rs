@@ -6,14 +6,11 @@ use std::path::Path;
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
-use foxtail_dynamics::sim::{
-    deepest_penetration_m, mean_speed_m_s, simulate as run_simulation, travel_per_cycle_m, Run,
-};
+use foxtail_dynamics::sim::{simulate as run_simulation, Run};
 use foxtail_scenario::{Resolved, ScenarioError};
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
-use serde_json::{json, Value};
 
 use crate::interrupt::{SignalPoll, ThreadStop};
 use crate::{detached, Failure};
@@ -102,43 +99,12 @@ pub fn simulate<'py>(
             return Err(Failure::Interrupted(e));
         }
         let model = &built.model;
-        let first = run.samples.first();
-        let last = run.samples.last();
-        let mut net = serde_json::Map::new();
-        if let (Some(a), Some(b)) = (first, last) {
-            for (i, s) in model.segments.iter().enumerate() {
-                net.insert(s.name.clone(), json!(b.segments[i][0] - a.segments[i][0]));
-            }
-        }
-        let final_tips: Vec<Value> = last
-            .map(|s| {
-                s.tips
-                    .iter()
-                    .zip(&built.bristle_names)
-                    .map(|(t, n)| json!({"bristle": n, "normal_force_n": t.normal_force_n, "friction_force_n": t.friction_force_n, "tip_x_m": t.tip_x_m, "tip_y_m": t.tip_y_m}))
-                    .collect()
-            })
-            .unwrap_or_default();
-        let period = sc.simulation.gait_period_s;
-        let per_cycle = period.map(|p| travel_per_cycle_m(&run.samples, p));
-        let depth: serde_json::Map<String, Value> = built
-            .bristle_names
-            .iter()
-            .zip(deepest_penetration_m(model, &run.samples, &run.states))
-            .map(|(n, d)| (n.clone(), json!(d)))
-            .collect();
-        let summary = json!({
-            "reference_body": model.segments[0].name,
-            "deepest_penetration_m": depth,
-            "gait_period_s": period,
-            "travel_per_cycle_m": per_cycle,
-            "mean_speed_m_s": mean_speed_m_s(&run.samples),
-            "net_displacement_m": net,
-            "final": final_tips,
-            "report": run.report,
-            "error": run.error.as_ref().map(|e| e.to_string()),
-            "config": resolved,
-        });
+        let summary = foxtail_dynamics::summary::run_summary(
+            &built,
+            sc.simulation.gait_period_s,
+            &resolved,
+            &run,
+        );
         let segment_names: Vec<String> = model.segments.iter().map(|s| s.name.clone()).collect();
         let error = run
             .error
