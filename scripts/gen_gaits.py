@@ -13,22 +13,19 @@ import os
 HERE = os.path.dirname(os.path.abspath(__file__))
 OUT = os.path.join(HERE, "..", "configs", "scenarios")
 
-GAMMA_MM_S = 0.1   # friction regularisation, see GAMMA_TEXT
-ROUNDING = 0.2     # C1 rounding of the friction law's corners, see GAMMA_TEXT
+GAMMA_MM_S = 0.001  # Table 1's characteristic velocity of the friction law (eq. 2)
 GAMMA_TEXT = (
-    " Friction regularisation (choice, differs from Table 1): characteristic velocity "
-    "0.1 mm/s instead of 0.001 mm/s, and the corners of sat() rounded over +-20 % of it "
-    "(contact.friction_corner_rounding = 0.2). With Table 1's value a tip decelerating to "
-    "stick rides the corner |v| = gamma and the integrator's steps collapse to 1e-8 s (a 2 s "
-    "inchworm cycle did not finish in 200 s). Measured effect on the answer: the inchworm "
-    "travels 2.906 mm per cycle at 0.1 mm/s and 2.954 mm at 0.01 mm/s (1.6 %); the "
-    "horizontal tap 4.890 mm at 0.1 mm/s and 4.888 mm at Table 1's 0.001 mm/s. Both "
-    "values are editable here.")
+    " Contact and friction exactly as Table 1 writes them (eq. 1 and 2: characteristic "
+    "velocity 0.001 mm/s, sat() with its corners, the damping on in full at touch-down), "
+    "with the integrator locating every touch-down, lift-off, clamp and stick-slip "
+    "switch as an event (simulation.contact_events). The 0.1 mm/s law with rounded "
+    "corners these runs used before is one --set away (contact.characteristic_velocity_mm_s"
+    "=0.1, contact.friction_corner_rounding=0.2); the section 4 studies of foxtail "
+    "reproduce (configs/paper/, compare_law) report both.")
 MATERIAL = {"name": "PLA", "density_kg_m3": 1240.0, "youngs_modulus_mpa": 3500.0,
             "damping_ratio": 0.03}
 CONTACT = {"ground_stiffness_n_per_m": 10000.0, "ground_damping_n_s_per_m": 75.0,
-           "mu_k": 0.4, "characteristic_velocity_mm_s": GAMMA_MM_S,
-           "friction_corner_rounding": ROUNDING}
+           "mu_k": 0.4, "characteristic_velocity_mm_s": GAMMA_MM_S}
 PERIOD_S = 2.0      # one gait cycle
 CYCLES = 3          # cycles per run
 THETA_REF_DEG = 15.0

@@ -3,11 +3,11 @@
 # results table (wall time, steps, travel per cycle). Usage: scripts/run_gaits.sh [JOBS]
 set -euo pipefail
 cd "$(dirname "$0")/.."
-cargo build --release -q
+cargo build --profile ci -q
 jobs=${1:-2}
 names="horizontal-force horizontal-force-backward vertical-force pipe-height-uniform pipe-height-graded inchworm inchworm-heavy phase-difference carangiform"
 printf '%s\n' $names | xargs -P "$jobs" -I{} sh -c \
-  './target/release/foxtail simulate configs/scenarios/gait-{}.json --out results/gait-{} > results/gait-{}.log 2>&1 || echo "gait-{} failed" >&2'
+  './target/ci/foxtail simulate configs/scenarios/gait-{}.json --out results/gait-{} > results/gait-{}.log 2>&1 || echo "gait-{} failed" >&2'
 echo "| scenario | wall time (s) | steps | travel per cycle (mm) | mean speed (mm/s) |"
 echo "|---|---|---|---|---|"
 for n in $names; do

@@ -5,8 +5,8 @@
 # one 3.2 s cycle each (0.2 s settling + one 3 s press-release).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-cargo build --release -q
-fox=./target/release/foxtail
+cargo build --profile ci -q
+fox=./target/ci/foxtail
 $fox simulate-sweep configs/scenarios/press-release-n{1,2,3,4,5}.json \
   --set simulation.duration_s=3.2 --out results/press-release-count
 # the body starts with the tip 0.05 mm above the ground: y = 4.25 + L cos(15 deg) + 0.05 mm

@@ -60,35 +60,34 @@ impl Run {
 //     --set simulation.atol_rate_rad_s=5e-6 --set simulation.atol_velocity_m_s=5e-8 \
 //     --out /tmp/g-NAME-half
 //
-// travel per cycle, mm (cycle 1; cycle 2), and the relative change on halving:
+// travel per cycle, mm (cycle 1; cycle 2), and the relative change on halving, with
+// Table 1's contact law as written and its switches located as events (2026-12-18):
 //
 //   scenario                   default                  half tolerance           change
-//   horizontal-force           4.889872; 4.928062       4.889872; 4.928063       4.8e-8; 1.0e-7
-//   horizontal-force-backward  -3.609972e-4;            -3.610029e-4;            1.6e-5; 1.5e-5
-//                              -3.838707e-4             -3.838649e-4             (5.8e-9 mm)
-//   vertical-force             0.3197233; 0.4512933     0.3197231; 0.4512945     6.4e-7; 2.7e-6
-//   pipe-height-uniform        4.263715e-5;             4.282683e-5;             4.4e-3; 1.0e-2
-//                              1.789406e-5              1.771774e-5              (1.9e-7 mm)
-//   pipe-height-graded         1.675205; 1.521836       1.675136; 1.521813       4.1e-5; 1.5e-5
-//   inchworm                   2.906405; 2.902985       2.906404; 2.902986       1.8e-7; 3.0e-7
-//   phase-difference           0.7831073; 0.7749861     0.7831073; 0.7749861     1.3e-8; 3.5e-8
-//   carangiform                3.541935; 3.556769       3.541929; 3.556766       1.7e-6; 6.3e-7
-//   inchworm-heavy             4.070532; 0.1396963      4.070511; 0.1396957      5.1e-6; 4.5e-6
+//   horizontal-force           4.889235; 4.971403       4.889175; 4.970323       1.2e-5; 2.2e-4
+//   horizontal-force-backward  1.362073e-5;             1.362143e-5;             5.2e-5; 2.3e-4
+//                              -3.746324e-6             -3.747170e-6             (8e-10 mm)
+//   vertical-force             0.2819673; 0.4651435     0.2819674; 0.4651454     4.3e-7; 4.1e-6
+//   pipe-height-uniform        1.768310e-5;             1.797950e-5;             1.6e-2; (22x)
+//                              3.096351e-7              1.371500e-8              (3e-7 mm)
+//   pipe-height-graded         1.684700; 1.529627       1.684700; 1.529627       1.7e-7; 3.2e-7
+//   inchworm                   2.956816; 2.943385       2.956815; 2.943385       2.3e-7; 2.7e-8
+//   phase-difference           0.8043424; 0.7827106     0.8043419; 0.7827105     5.9e-7; 1.4e-7
+//   carangiform                3.591250; 3.611521       3.591254; 3.611521       1.2e-6; 2.4e-8
+//   inchworm-heavy             3.409857; 0.06103245     3.409858; 0.06102792     2.2e-7; 7.4e-5
 //
-// The largest change of a moving robot is the graded pipe's 4.1e-5 (a quarter
-// tolerance gives 1.675136, so it is the default run's error, not noise). The
-// default two-cycle runs match the committed three-cycle results to 3e-7 relative or
-// better, except the backward tap's second cycle: -3.839e-4 against -4.437e-4 mm
-// (6e-5 mm, 16 %; t = 4 s is the last sample of the one run and an interior one of
-// the other, which is the likely cause, not investigated further). So no relative pin below 10 % holds for the backward tap, and
-// it is pinned to an absolute bound. The uniform pipe's ~0.03 um is the residue of a
-// 2.3 mm excursion that comes back, at the integrator's rtol x excursion (2e-5 mm);
-// halving moves it 1 %, a quarter 0.2 %, but any solver change moves it, so it too
-// is pinned to an absolute bound that says "no travel", not to a relative tolerance.
+// The largest change of a moving robot is the horizontal tap's second cycle, 2.2e-4;
+// the heavy inchworm's crawl changes by 7.4e-5. The two-cycle runs match the
+// committed three-cycle results to 2e-6 relative or better. The backward tap and the
+// uniform pipe do not travel: their residues (1e-5 mm and 2e-5 mm) are the
+// integrator's rtol x the excursions that come back, which any solver change moves,
+// so they are pinned to absolute bounds that say "no travel", not to relative
+// tolerances.
 
-/// Relative tolerance of every pinned travel per cycle: 24x the largest change
-/// the convergence study above measured for a moving robot (graded pipe, 4.1e-5;
-/// 190x or more for the others), and 100x below the 10 % a regression must not hide.
+/// Relative tolerance of every pinned travel per cycle: 4.5x the largest change
+/// the convergence study above measured for a moving robot (the horizontal tap's
+/// 2.2e-4; 13x or more for the others), and 100x below the 10 % a regression must
+/// not hide.
 const PIN_REL: f64 = 1e-3;
 
 /// The committed travel per cycle of `gait-NAME` (three cycles), mm. The one place

@@ -1,10 +1,10 @@
 //! Bristle diversity (paper section 3.2.2, the central claim): pressing and
 //! releasing a body on one bristle, or on identical bristles, gives (nearly) no net
 //! travel, while bristles of 13, 15 and 17 mm walk it forward. Halving the
-//! tolerances changes the three-cycle travel by less than 1 % (the bundled scenarios
-//! fade the contact damping in over 0.1 um, `contact.damping_onset_mm`, without
-//! which eq. 1's force jump at touch-down drives the steps below 1e-14 s at these
-//! tolerances), and round-off in the start state does not change it.
+//! tolerances changes the three-cycle travel by less than 1e-5 (4e-8 measured, with
+//! Table 1's contact law as written: eq. 1's force jump at touch-down is located as
+//! an integrator event instead of being stepped across), and round-off in the start
+//! state does not change it.
 
 mod common;
 
@@ -55,7 +55,7 @@ fn graded_bristles_walk_forward_identical_ones_do_not() {
 }
 
 #[test]
-fn halving_the_tolerances_changes_the_travel_by_under_one_percent() {
+fn halving_the_tolerances_changes_the_travel_by_under_1e_5() {
     // the bundled scenario as `foxtail simulate` reports it (three cycles), from
     // the bundled tolerances to half of them
     let bundled = load("press-release.json");
@@ -71,7 +71,9 @@ fn halving_the_tolerances_changes_the_travel_by_under_one_percent() {
         let b = sc.spawn(|| travel(&tight));
         (travel(&bundled), b.join().unwrap())
     });
-    assert!(((a - b) / b).abs() < 0.01, "bundled {a} m vs halved {b} m");
+    // 4e-8 measured (README, "Dynamics"); 1e-5 leaves room for round-off across
+    // platforms and still fails at a hundredth of the 1 % this test used to allow
+    assert!(((a - b) / b).abs() < 1e-5, "bundled {a} m vs halved {b} m");
 }
 
 #[test]
