@@ -18,8 +18,8 @@ struct OnePoint<P, A> {
     mode: ContactMode,
     point: P,
     accel: A,
-    /// (time, mode) at every event.
-    log: Vec<(f64, ContactMode)>,
+    /// (time, mode, state) at every event.
+    log: Vec<(f64, ContactMode, [f64; 2])>,
 }
 
 impl<P, A> OdeSystem for OnePoint<P, A>
@@ -54,7 +54,7 @@ where
     fn lock_modes(&mut self, t: f64, y: &[f64]) {
         let (d, dd, v) = (self.point)(t, y);
         self.mode = self.law.classify(d, dd, v);
-        self.log.push((t, self.mode));
+        self.log.push((t, self.mode, [y[0], y[1]]));
     }
     fn switching(&mut self, t: f64, y: &[f64], g: &mut [f64]) {
         let (d, dd, v) = (self.point)(t, y);
@@ -262,4 +262,108 @@ fn dropped_mass_touches_down_lifts_off_and_lands_again_where_the_closed_form_say
     // the clamp holds N = 0 until the surface is reached: d = 0 while still in flight
     let t_clear = log[3].0;
     assert!(t_clear > t_lo && t_clear < t_td2);
+    // at the located touch-down the normal force jumps to eq. 1's B_G d_dot at once (to
+    // the K_G d of the located point's depth, under 1e-11 m past the crossing)
+    let y_td = log[1].2;
+    let (n_td, _) = law.forces_in_mode(log[1].1, -y_td[0], -y_td[1], 0.0);
+    assert!(
+        (n_td - b * v_td).abs() < 1e-5 * b * v_td,
+        "N at touch-down {n_td} vs B v {}",
+        b * v_td
+    );
+    assert!(law.normal_force_n(-y_td[0], -y_td[1]) == n_td);
+}
+
+/// The classic stick-slip oscillator: a 1 g block on a spring (k = 10 N/m, light
+/// viscous damping 2e-3 N s/m) lying on a belt that runs at 1 mm/s, pressed on it with
+/// N = 0.01 N (Table 1's mu_k and gamma). The belt first drags the block along
+/// (it slides backward on the belt, then sticks and rides with it), until the spring
+/// and damper pull harder than mu_k N and it breaks away and slides back. The run at
+/// the default-like tolerance matches a reference run at a 100x tighter one: the
+/// event times and the states where they fall, and the end state.
+#[test]
+fn belt_driven_stick_slip_oscillator_matches_a_100x_tighter_reference() {
+    let law = ContactLaw::default();
+    let (m, k, c, normal_n, belt_m_s) = (1e-3, 10.0, 2e-3, 0.01, 1e-3);
+    let d = normal_n / law.stiffness_n_per_m;
+    // riding the belt until k x + c v = mu_k N near x = 0.4 mm (0.4 s), then three
+    // periods (2 pi sqrt(m / k) = 63 ms) of the damped slide
+    let t_end = 0.6;
+    let run_at = |rtol: f64| {
+        let mut sys = OnePoint {
+            law,
+            events: true,
+            mode: ContactMode::default(),
+            // slip velocity of the block relative to the belt
+            point: move |_t: f64, y: &[f64]| (d, 0.0, y[1] - belt_m_s),
+            accel: move |_t: f64, y: &[f64], _n: f64, f: f64| (f - k * y[0] - c * y[1]) / m,
+            log: vec![],
+        };
+        let settings = RadauSettings {
+            rtol,
+            atol: vec![rtol * 1e-6, rtol * 1e-6],
+            initial_step: 1e-9,
+            ..RadauSettings::default()
+        };
+        let sol = integrate(
+            &mut sys,
+            0.0,
+            &[0.0, 0.0],
+            t_end,
+            &[],
+            &settings,
+            |_, _| Control::Continue,
+            |_, _, _| {},
+        )
+        .expect("integration");
+        (sol.y, sol.stats, sys.log)
+    };
+    let (y, stats, log) = run_at(1e-6);
+    let (y_ref, stats_ref, log_ref) = run_at(1e-8);
+    eprintln!(
+        "belt oscillator: {} events at {:?} ({} steps); reference {} events at {:?} ({} steps)",
+        stats.events,
+        log.iter().skip(1).map(|e| e.0).collect::<Vec<_>>(),
+        stats.steps,
+        stats_ref.events,
+        log_ref.iter().skip(1).map(|e| e.0).collect::<Vec<_>>(),
+        stats_ref.steps
+    );
+    use foxtail_model::FrictionMode::{SlipBackward, Stick};
+    let kinds: Vec<_> = log.iter().map(|e| e.1.friction).collect();
+    // slides back on the belt, sticks, breaks away and slides back for good
+    assert_eq!(kinds, vec![SlipBackward, Stick, SlipBackward], "{log:?}");
+    assert_eq!(log.len(), log_ref.len());
+    for (e, r) in log.iter().zip(&log_ref).skip(1) {
+        assert_eq!(e.1, r.1);
+        assert!(
+            (e.0 - r.0).abs() < 1e-8,
+            "event at {} vs reference {}",
+            e.0,
+            r.0
+        );
+        assert!(
+            (e.2[0] - r.2[0]).abs() < 1e-6 * r.2[0].abs(),
+            "x {} vs {}",
+            e.2[0],
+            r.2[0]
+        );
+    }
+    // the break-away where the spring and damper first exceed mu_k N (riding the belt,
+    // v = belt speed within gamma)
+    let x_break = log[2].2[0];
+    let mu_n = law.mu_k * normal_n;
+    assert!(
+        (k * x_break + c * belt_m_s - mu_n).abs() < 1e-3 * mu_n,
+        "break-away at k x + c v = {} N vs mu_k N = {mu_n} N",
+        k * x_break + c * belt_m_s
+    );
+    for i in 0..2 {
+        assert!(
+            (y[i] - y_ref[i]).abs() < 1e-6 * y_ref[i].abs().max(1e-6),
+            "end {i}: {} vs {}",
+            y[i],
+            y_ref[i]
+        );
+    }
 }
