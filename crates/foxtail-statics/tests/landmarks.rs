@@ -236,3 +236,36 @@ fn buckled_backward_state_sticks_then_slides_at_reference_height() {
         force_ratio_at_height(&setup, Ground::Penalty, 13.9e-3, None, &st, &mut ws).unwrap();
     assert_eq!(fr139.backward.branch(), Branch::Unbuckled);
 }
+
+/// The statics touch the wall with the tip only (the dynamics with every joint too,
+/// `simulation.joint_wall_contact`). Over the paper's height range (figure 8: 13.0
+/// to 14.45 mm) that loses nothing: in the neutral state and both sliding states
+/// every joint of the Table 1 bristle stays more than 1 mm clear of the wall, so a
+/// joint contact would carry no force there.
+#[test]
+fn no_joint_nears_the_wall_over_the_paper_heights() {
+    let setup = BristleSetup::table1();
+    let st = StaticsSettings::default();
+    let mut ws = NewtonWorkspace::default();
+    for h_mm in linspace(13.0, 14.45, 6) {
+        let h = h_mm * 1e-3;
+        let fr = force_ratio_at_height(&setup, Ground::Penalty, h, None, &st, &mut ws).unwrap();
+        let states = [
+            Some(&fr.neutral),
+            fr.forward.equilibrium.as_ref(),
+            fr.backward.equilibrium.as_ref(),
+        ];
+        for eq in states.into_iter().flatten() {
+            let joints = setup.linkage.joint_positions_m(&eq.angles_rad);
+            // root at the body height above the wall; skip the root and the tip
+            let clearance = joints[1..joints.len() - 1]
+                .iter()
+                .map(|p| h + p.1 - setup.ground_height_m)
+                .fold(f64::INFINITY, f64::min);
+            assert!(
+                clearance > 1e-3,
+                "at {h_mm} mm a joint comes within {clearance} m of the wall"
+            );
+        }
+    }
+}
