@@ -74,13 +74,22 @@ fn run<S: OdeSystem>(
         initial_step: 1e-8,
         ..RadauSettings::default()
     };
+    run_with(sys, y0, t_end, &settings)
+}
+
+fn run_with<S: OdeSystem>(
+    sys: &mut S,
+    y0: &[f64],
+    t_end: f64,
+    settings: &RadauSettings,
+) -> (Vec<f64>, IntegrationStats) {
     let sol = integrate(
         sys,
         0.0,
         y0,
         t_end,
         &[],
-        &settings,
+        settings,
         |_, _| Control::Continue,
         |_, _, _| {},
     )
@@ -305,18 +314,8 @@ fn belt_driven_stick_slip_oscillator_matches_a_100x_tighter_reference() {
             initial_step: 1e-9,
             ..RadauSettings::default()
         };
-        let sol = integrate(
-            &mut sys,
-            0.0,
-            &[0.0, 0.0],
-            t_end,
-            &[],
-            &settings,
-            |_, _| Control::Continue,
-            |_, _, _| {},
-        )
-        .expect("integration");
-        (sol.y, sol.stats, sys.log)
+        let (y, stats) = run_with(&mut sys, &[0.0, 0.0], t_end, &settings);
+        (y, stats, sys.log)
     };
     let (y, stats, log) = run_at(1e-6);
     let (y_ref, stats_ref, log_ref) = run_at(1e-8);
