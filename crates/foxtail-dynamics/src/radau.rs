@@ -829,6 +829,10 @@ struct Work {
     ytmp: Vec<f64>,
     ftmp: Vec<f64>,
     ysample: Vec<f64>,
+    /// [`Work::locate_event`]'s buffers: the crossing functions and the switching
+    /// functions at a trial time (kept across events).
+    ev_crossing: Vec<usize>,
+    ev_g: Vec<f64>,
     /// Row-major Jacobian.
     jac: Vec<f64>,
     lin: Linear,
@@ -889,6 +893,8 @@ impl Work {
             ytmp: v(),
             ftmp: v(),
             ysample: v(),
+            ev_crossing: Vec::new(),
+            ev_g: Vec::new(),
             jac: vec![0.0; n * n],
             lin: Linear::new(n, half, own),
         }
@@ -993,11 +999,14 @@ impl Work {
         tol: f64,
         stats: &mut IntegrationStats,
     ) -> f64 {
-        let crossing: Vec<usize> = (0..g_new.len()).filter(|&i| g_new[i] < 0.0).collect();
+        let mut crossing = std::mem::take(&mut self.ev_crossing);
+        crossing.clear();
+        crossing.extend((0..g_new.len()).filter(|&i| g_new[i] < 0.0));
         let min_over = |g: &[f64]| crossing.iter().map(|&i| g[i]).fold(f64::INFINITY, f64::min);
         let (mut a, mut fa) = (t_start, min_over(g_old).max(0.0));
         let (mut b, mut fb) = (t, min_over(g_new));
-        let mut g = vec![0.0; g_new.len()];
+        let mut g = std::mem::take(&mut self.ev_g);
+        g.resize(g_new.len(), 0.0);
         let mut side = 0i8;
         let mut iterations = 0usize;
         while b - a > tol && iterations < 200 {
@@ -1031,6 +1040,8 @@ impl Work {
                 side = 1;
             }
         }
+        self.ev_crossing = crossing;
+        self.ev_g = g;
         b
     }
 

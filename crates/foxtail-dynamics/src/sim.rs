@@ -58,8 +58,8 @@ pub struct RobotOde<'a> {
     pub tip_events: Vec<TipEvent>,
     /// Each bristle tip's state when the modes were first chosen.
     pub initial_tip_states: Vec<TipState>,
-    /// Located events of any contact point (tips, joints, body corners).
-    pub point_events: usize,
+    /// Each bristle tip's contact point index ([`Model::contact_points`] order).
+    tip_points: Vec<usize>,
 }
 
 /// A contact point whose friction switch (stick to slip or back) reverses within this
@@ -135,7 +135,14 @@ impl<'a> RobotOde<'a> {
             points: Vec::new(),
             tip_events: Vec::new(),
             initial_tip_states: Vec::new(),
-            point_events: 0,
+            tip_points: model
+                .bristles
+                .iter()
+                .scan(8 * model.segments.len(), |at, b| {
+                    *at += b.chain.n_links;
+                    Some(*at - 1)
+                })
+                .collect(),
         }
     }
 
@@ -172,15 +179,6 @@ impl<'a> RobotOde<'a> {
                 m.friction = FrictionMode::Corner;
             }
         }
-    }
-
-    /// Each bristle tip's contact point index.
-    fn tip_points(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
-        let mut at = 8 * self.model.segments.len();
-        self.model.bristles.iter().enumerate().map(move |(k, b)| {
-            at += b.chain.n_links;
-            (k, at - 1)
-        })
     }
 
     /// Accelerations at (t, y) into `acc`, the factorised mass matrix left in `ws`;
@@ -281,13 +279,14 @@ impl OdeSystem for RobotOde<'_> {
             self.catch_corner_riders(t, &mut new);
         } else {
             self.last_switch = vec![None; new.len()];
-            let tips: Vec<usize> = self.tip_points().map(|(_, i)| i).collect();
-            self.initial_tip_states = tips.iter().map(|&i| TipState::of(new[i])).collect();
+            self.initial_tip_states = self
+                .tip_points
+                .iter()
+                .map(|&i| TipState::of(new[i]))
+                .collect();
         }
         if !self.modes.is_empty() {
-            self.point_events += new.iter().zip(&self.modes).filter(|(a, b)| a != b).count();
-            let tips: Vec<(usize, usize)> = self.tip_points().collect();
-            for (bristle, i) in tips {
+            for (bristle, &i) in self.tip_points.iter().enumerate() {
                 let (from, to) = (TipState::of(self.modes[i]), TipState::of(new[i]));
                 if from != to {
                     self.tip_events.push(TipEvent {
