@@ -124,6 +124,18 @@ pub struct Bristle {
     pub offset: usize,
 }
 
+impl Bristle {
+    /// Where the bristle is attached and how that point moves, (m, m/s), on its
+    /// segment at pose `p`.
+    fn attachment(&self, p: &Pose) -> ([f64; 2], [f64; 2]) {
+        let rb = p.rotate(self.anchor_m);
+        (
+            [p.r[0] + rb[0], p.r[1] + rb[1]],
+            [p.vel[0] - p.psi_dot * rb[1], p.vel[1] + p.psi_dot * rb[0]],
+        )
+    }
+}
+
 /// The compiled model.
 #[derive(Debug, Clone)]
 pub struct Model {
@@ -221,6 +233,8 @@ pub struct Workspace {
     ends: Vec<[f64; 2]>,
     vends: Vec<[f64; 2]>,
     fends: Vec<[f64; 2]>,
+    // the potential's gradient over the links of the bristle being assembled
+    grad: Vec<f64>,
     // per bristle: the attachment point's offset from its segment's centre turned by
     // 90 deg (its velocity is the segment's plus psi_dot times this)
     perp: Vec<[f64; 2]>,
@@ -939,10 +953,8 @@ impl Model {
             for (j, (fj, a_j)) in fk.iter_mut().zip(&ws.acc[..n]).enumerate().rev() {
                 let s_j = [suffix[0] + 0.5 * a_j[0], suffix[1] + 0.5 * a_j[1]];
                 let d = up(j);
-                let gw = -m * g * l * d[1] * ((n - j) as f64 - 0.5);
                 fwall = [fwall[0] + ws.fends[j][0], fwall[1] + ws.fends[j][1]];
                 *fj += -m * l * (d[0] * s_j[0] + d[1] * s_j[1])
-                    + gw
                     + l * (d[0] * fwall[0] + d[1] * fwall[1]);
                 suffix = [suffix[0] + a_j[0], suffix[1] + a_j[1]];
             }
@@ -950,16 +962,32 @@ impl Model {
             let sum_acc = suffix;
             let fx = -m * sum_acc[0] + fwall[0];
             let fy = -m * sum_acc[1] - nm * g + fwall[1];
-            // springs and dampers (relative rotations)
+            // springs (eq. 3 and 4) and the links' gravity: minus the gradient of
+            // foxtail-model's potential, the one the statics minimises, in the chain's
+            // own frame (a lower bristle's: the root spring's body rotation is
+            // -side psi, and gravity points along -side y)
             let psi_s = p.psi;
             let psi_dot = p.psi_dot;
             let fk = &mut f[br.offset..br.offset + n];
+            ws.grad.clear();
+            ws.grad.resize(n, 0.0);
+            br.chain.add_potential_gradient_trig(
+                th,
+                sn.iter().copied(),
+                -side * psi_s,
+                side * g,
+                &mut ws.grad,
+            );
+            for (fj, gj) in fk.iter_mut().zip(&ws.grad) {
+                *fj -= gj;
+            }
+            // the dampers on the same relative rotations; the root spring and damper
+            // turn against the segment ...
             let damping = &br.damping_n_m_s[..n];
-            // the root spring turns against the segment ...
-            let rel = th[0] + side * psi_s - br.chain.theta_ref_rad;
-            let torque =
-                br.chain.spring_stiffness(0) * rel + damping[0] * (thd[0] + side * psi_dot);
-            fk[0] -= torque;
+            let rel = br.chain.spring_rotation_rad(th, -side * psi_s, 0);
+            let damper = damping[0] * (thd[0] + side * psi_dot);
+            fk[0] -= damper;
+            let torque = br.chain.spring_stiffness(0) * rel + damper;
             // the force and torque on the segment, (x, y, psi)
             let fs = [fx, fy, perp[0] * fx + perp[1] * fy - torque * side];
             ws.fs_br[k] = fs;
@@ -968,9 +996,8 @@ impl Model {
                 *s += v;
             }
             // ... the others between neighbouring links
-            let ke = br.chain.spring_stiffness(1);
             for i in 1..n {
-                let torque = ke * (th[i] - th[i - 1]) + damping[i] * (thd[i] - thd[i - 1]);
+                let torque = damping[i] * (thd[i] - thd[i - 1]);
                 fk[i] -= torque;
                 fk[i - 1] += torque;
             }
@@ -1347,7 +1374,9 @@ impl Model {
     }
 
     /// Kinetic energy 1/2 q_dot^T M q_dot and potential energy (gravity, springs,
-    /// contact springs) at (t, y), J. For conservation checks.
+    /// contact springs) at (t, y), J. For conservation checks. The bristles' terms are
+    /// foxtail-model's, the ones the statics minimises: the chain walk, the springs'
+    /// elastic energy (eq. 3 and 4), the links' gravity and eq. 1's contact spring.
     pub fn energies(&self, t: f64, y: &[f64]) -> (f64, f64) {
         let (q, qd, poses) = self.kinematics(t, y);
         let g = self.gravity_m_s2;
@@ -1362,11 +1391,10 @@ impl Model {
             if let (true, Some(law)) = (self.contact_enabled, &self.body_contact) {
                 for corner in segment_corners(seg) {
                     let y = p.r[1] + p.rotate(corner)[1];
-                    let mut d = (lower.value - y).max(0.0).powi(2);
+                    pot += law.elastic_energy_j(lower.value - y);
                     if let Some(u) = upper {
-                        d += (y - u.value).max(0.0).powi(2);
+                        pot += law.elastic_energy_j(y - u.value);
                     }
-                    pot += 0.5 * law.stiffness_n_per_m * d;
                 }
             }
         }
@@ -1376,70 +1404,52 @@ impl Model {
             }
         }
         for br in &self.bristles {
-            let n = br.chain.n_links;
-            let l = br.chain.link_length_m;
-            let m = br.chain.link_mass_kg;
+            let chain = &br.chain;
+            let n = chain.n_links;
             let side = br.side.sign();
-            let p = &poses[br.segment];
-            let wall = match br.side {
-                Side::Lower => Some(lower),
-                Side::Upper => upper,
-            };
-            let depth = |pos: [f64; 2]| match (br.side, wall) {
-                (Side::Lower, Some(w)) => w.value - pos[1],
-                (Side::Upper, Some(w)) => pos[1] - w.value,
-                _ => f64::NEG_INFINITY,
-            };
-            let rb = p.rotate(br.anchor_m);
-            let mut pos = [p.r[0] + rb[0], p.r[1] + rb[1]];
-            let mut vel = [p.vel[0] - p.psi_dot * rb[1], p.vel[1] + p.psi_dot * rb[0]];
-            for i in 0..n {
-                let (s, c) = sin_cos(q[br.offset + i]);
-                let u = [-s, -side * c];
-                let up = [-c, side * s];
-                let w = qd[br.offset + i];
-                let centre = [pos[0] + 0.5 * l * u[0], pos[1] + 0.5 * l * u[1]];
-                let vc = [vel[0] + 0.5 * l * up[0] * w, vel[1] + 0.5 * l * up[1] * w];
-                kin += 0.5 * m * (vc[0].powi(2) + vc[1].powi(2))
-                    + 0.5 * br.chain.link_inertia_kg_m2 * w * w;
-                pot += m * g * centre[1];
-                pos = [pos[0] + l * u[0], pos[1] + l * u[1]];
-                vel = [vel[0] + l * up[0] * w, vel[1] + l * up[1] * w];
-                let rel = if i == 0 {
-                    q[br.offset] + side * p.psi - br.chain.theta_ref_rad
-                } else {
-                    q[br.offset + i] - q[br.offset + i - 1]
-                };
-                pot += 0.5 * br.chain.spring_stiffness(i) * rel * rel;
+            let (theta, theta_dot) = (&q[br.offset..br.offset + n], &qd[br.offset..br.offset + n]);
+            let (root, root_vel) = br.attachment(&poses[br.segment]);
+            let psi = poses[br.segment].psi;
+            // the springs turn against the segment: the root spring's body rotation is
+            // -side psi in the chain's own (lower-bristle) frame
+            pot += chain.elastic_energy_j(theta, -side * psi)
+                + n as f64 * chain.link_mass_kg * g * root[1]
+                + side * chain.gravity_energy_j(theta, g);
+            let wall = self.bristle_wall(br, lower, upper);
+            for (i, link) in chain
+                .walk(side, root, root_vel, theta, theta_dot)
+                .enumerate()
+            {
+                kin += chain.link_kinetic_energy_j(&link);
                 // the contact springs of the joints (i < n - 1) and of the tip
                 let touches = self.contact_enabled && (i == n - 1 || self.joint_contact);
-                if touches {
-                    pot += 0.5 * br.contact.stiffness_n_per_m * depth(pos).max(0.0).powi(2);
+                if let (true, Some(wall)) = (touches, wall) {
+                    let (d, _) = penetration(br.side, wall, link.end_m, link.end_velocity_m_s);
+                    pot += br.contact.elastic_energy_j(d);
                 }
             }
         }
         (kin, pot)
     }
 
-    /// Joint positions of every bristle (world frame, m) at state y, time t.
+    /// Joint positions of every bristle (world frame, m) at state y, time t, the
+    /// attachment point first.
     pub fn bristle_shapes(&self, t: f64, y: &[f64]) -> Vec<Vec<[f64; 2]>> {
-        let (q, _, poses) = self.kinematics(t, y);
+        let (q, qd, poses) = self.kinematics(t, y);
         self.bristles
             .iter()
             .map(|br| {
-                let p = &poses[br.segment];
-                let rb = p.rotate(br.anchor_m);
-                let mut pos = [p.r[0] + rb[0], p.r[1] + rb[1]];
-                let mut pts = vec![pos];
-                for i in 0..br.chain.n_links {
-                    let (s, c) = q[br.offset + i].sin_cos();
-                    pos = [
-                        pos[0] - br.chain.link_length_m * s,
-                        pos[1] - br.side.sign() * br.chain.link_length_m * c,
-                    ];
-                    pts.push(pos);
-                }
-                pts
+                let n = br.chain.n_links;
+                let (root, root_vel) = br.attachment(&poses[br.segment]);
+                let (theta, theta_dot) =
+                    (&q[br.offset..br.offset + n], &qd[br.offset..br.offset + n]);
+                std::iter::once(root)
+                    .chain(
+                        br.chain
+                            .walk(br.side.sign(), root, root_vel, theta, theta_dot)
+                            .map(|link| link.end_m),
+                    )
+                    .collect()
             })
             .collect()
     }
@@ -1453,13 +1463,24 @@ impl Model {
             .collect()
     }
 
-    /// Full q, q_dot and segment poses at (t, y), for the output helpers (allocates;
-    /// the right-hand side uses its workspace instead).
     /// Number of contact points: each segment corner against the lower and the upper
     /// wall, then each link end (joints, and the tip last) of each bristle against its
     /// wall.
     pub fn n_contact_points(&self) -> usize {
         8 * self.segments.len() + self.bristles.iter().map(|b| b.chain.n_links).sum::<usize>()
+    }
+
+    /// The wall a bristle touches at walls (`lower`, `upper`), if there is one.
+    fn bristle_wall(
+        &self,
+        br: &Bristle,
+        lower: ProfileValue,
+        upper: Option<ProfileValue>,
+    ) -> Option<ProfileValue> {
+        match br.side {
+            Side::Lower => Some(lower),
+            Side::Upper => upper,
+        }
     }
 
     /// Every contact point's penetration, its rate and its slip velocity at (t, y),
@@ -1494,30 +1515,30 @@ impl Model {
         let mut at = 8 * self.segments.len();
         for br in &self.bristles {
             let n = br.chain.n_links;
-            let l = br.chain.link_length_m;
-            let side = br.side.sign();
-            let p = &poses[br.segment];
-            let wall = match br.side {
-                Side::Lower => Some(lower),
-                Side::Upper => upper,
-            };
-            let rb = p.rotate(br.anchor_m);
-            let mut pos = [p.r[0] + rb[0], p.r[1] + rb[1]];
-            let mut vel = [p.vel[0] - p.psi_dot * rb[1], p.vel[1] + p.psi_dot * rb[0]];
-            for i in 0..n {
-                let (sn, cs) = sin_cos(q[br.offset + i]);
-                let w = qd[br.offset + i];
-                pos = [pos[0] - l * sn, pos[1] - l * side * cs];
-                vel = [vel[0] - l * cs * w, vel[1] + l * side * sn * w];
+            let wall = self.bristle_wall(br, lower, upper);
+            let (root, root_vel) = br.attachment(&poses[br.segment]);
+            let (theta, theta_dot) = (&q[br.offset..br.offset + n], &qd[br.offset..br.offset + n]);
+            let links = br
+                .chain
+                .walk(br.side.sign(), root, root_vel, theta, theta_dot);
+            for (i, link) in links.enumerate() {
                 let touches = self.contact_enabled && (i == n - 1 || self.joint_contact);
                 if let (true, Some(wall)) = (touches, wall) {
-                    out[at + i] = point(Some(br.contact), br.side, wall, pos, vel);
+                    out[at + i] = point(
+                        Some(br.contact),
+                        br.side,
+                        wall,
+                        link.end_m,
+                        link.end_velocity_m_s,
+                    );
                 }
             }
             at += n;
         }
     }
 
+    /// Full q, q_dot and segment poses at (t, y), for the output helpers (allocates;
+    /// the right-hand side uses its workspace instead).
     fn kinematics(&self, t: f64, y: &[f64]) -> (Vec<f64>, Vec<f64>, Vec<Pose>) {
         let (mut q, mut qd, mut qdd) = (Vec::new(), Vec::new(), Vec::new());
         self.expand(t, y, &mut q, &mut qd, &mut qdd);

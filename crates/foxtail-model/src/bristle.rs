@@ -15,6 +15,7 @@
 
 use crate::error::{positive, ModelError};
 use crate::material::Material;
+use crate::trig::sin_cos;
 
 /// Shape of one bristle, in SI units.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -80,6 +81,21 @@ impl BristleGeometry {
         }
         Ok(())
     }
+}
+
+/// One link of a chain in the world frame, from [`LinkageSpring::walk`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinkEnd {
+    /// The link's outer end (a joint, or the tip for the last link), m.
+    pub end_m: [f64; 2],
+    /// Velocity of the outer end, m/s.
+    pub end_velocity_m_s: [f64; 2],
+    /// The link's centre of mass, m.
+    pub centre_m: [f64; 2],
+    /// Velocity of the centre, m/s.
+    pub centre_velocity_m_s: [f64; 2],
+    /// The link's angular rate, rad/s.
+    pub angle_rate_rad_s: f64,
 }
 
 /// A bristle discretised as a linkage-spring chain: the numbers the mechanics needs.
@@ -165,6 +181,49 @@ impl LinkageSpring {
             p.push((x, y));
         }
         p
+    }
+
+    /// Walk the chain outward from its attachment point, in the world frame: one
+    /// [`LinkEnd`] per link, root link first, the tip last. Link i points along
+    /// u_i = (-sin theta_i, -side cos theta_i) (MODEL.md: angles from the wall's inward
+    /// normal, positive leaning backward), `side` = +1 for a bristle on the lower wall
+    /// and -1 on the upper; the attachment point is at `root_m` moving at
+    /// `root_velocity_m_s`, and the link angles turn at `theta_dot` (rad/s). The one
+    /// chain walk behind the dynamics' energies, shapes and contact points.
+    pub fn walk<'a>(
+        &'a self,
+        side: f64,
+        root_m: [f64; 2],
+        root_velocity_m_s: [f64; 2],
+        theta: &'a [f64],
+        theta_dot: &'a [f64],
+    ) -> impl Iterator<Item = LinkEnd> + 'a {
+        let l = self.link_length_m;
+        let (mut pos, mut vel) = (root_m, root_velocity_m_s);
+        theta.iter().zip(theta_dot).map(move |(&th, &w)| {
+            let (s, c) = sin_cos(th);
+            let u = [-s, -side * c];
+            let du = [-c, side * s];
+            let centre_m = [pos[0] + 0.5 * l * u[0], pos[1] + 0.5 * l * u[1]];
+            let centre_velocity_m_s = [vel[0] + 0.5 * l * du[0] * w, vel[1] + 0.5 * l * du[1] * w];
+            pos = [pos[0] + l * u[0], pos[1] + l * u[1]];
+            vel = [vel[0] + l * du[0] * w, vel[1] + l * du[1] * w];
+            LinkEnd {
+                end_m: pos,
+                end_velocity_m_s: vel,
+                centre_m,
+                centre_velocity_m_s,
+                angle_rate_rad_s: w,
+            }
+        })
+    }
+
+    /// Kinetic energy of one link, J: its centre's translation and its rotation.
+    #[inline]
+    pub fn link_kinetic_energy_j(&self, link: &LinkEnd) -> f64 {
+        let v = link.centre_velocity_m_s;
+        0.5 * self.link_mass_kg * (v[0] * v[0] + v[1] * v[1])
+            + 0.5 * self.link_inertia_kg_m2 * link.angle_rate_rad_s.powi(2)
     }
 
     /// Elastic energy of the springs, J, with body rotation `phi_rad`.
@@ -355,6 +414,48 @@ mod tests {
             ..BristleGeometry::default()
         };
         LinkageSpring::from_material(&g, &Material::PLA, 1.0).unwrap()
+    }
+
+    /// The walk's link ends are the joint positions (mirrored in y for an upper
+    /// bristle) shifted to the root, its centres halfway along each link, and its
+    /// velocities the time derivatives of its positions (central differences of a
+    /// walk along theta + t theta_dot, root + t v_root).
+    #[test]
+    fn walk_positions_and_velocities_match_the_joints_and_their_derivatives() {
+        let c = chain(5);
+        let theta = [0.3, 0.1, -0.4, 0.9, 1.4];
+        let rate = [2.0, -1.0, 0.5, 3.0, -2.5];
+        let (root, vroot) = ([0.01, 0.02], [0.3, -0.2]);
+        let joints = c.joint_positions_m(&theta);
+        for side in [1.0, -1.0] {
+            let links: Vec<LinkEnd> = c.walk(side, root, vroot, &theta, &rate).collect();
+            assert_eq!(links.len(), 5);
+            for (i, link) in links.iter().enumerate() {
+                let (x, y) = joints[i + 1];
+                let (x0, y0) = joints[i];
+                let want = [root[0] + x, root[1] + side * y];
+                let centre = [root[0] + 0.5 * (x + x0), root[1] + side * 0.5 * (y + y0)];
+                for k in 0..2 {
+                    assert!((link.end_m[k] - want[k]).abs() < 1e-15);
+                    assert!((link.centre_m[k] - centre[k]).abs() < 1e-15);
+                }
+            }
+            let h = 1e-6;
+            let at = |t: f64| -> Vec<LinkEnd> {
+                let th: Vec<f64> = theta.iter().zip(&rate).map(|(a, w)| a + t * w).collect();
+                let r = [root[0] + t * vroot[0], root[1] + t * vroot[1]];
+                c.walk(side, r, vroot, &th, &rate).collect()
+            };
+            let (ahead, behind) = (at(h), at(-h));
+            for i in 0..5 {
+                for k in 0..2 {
+                    let fd = (ahead[i].end_m[k] - behind[i].end_m[k]) / (2.0 * h);
+                    assert!((links[i].end_velocity_m_s[k] - fd).abs() < 1e-9);
+                    let fd = (ahead[i].centre_m[k] - behind[i].centre_m[k]) / (2.0 * h);
+                    assert!((links[i].centre_velocity_m_s[k] - fd).abs() < 1e-9);
+                }
+            }
+        }
     }
 
     #[test]

@@ -128,6 +128,23 @@ impl ContactLaw {
         self.stiffness_n_per_m * d_m.max(0.0)
     }
 
+    /// Slope of [`Self::static_normal_force_n`], N/m: K_G inside the wall, 0 outside.
+    #[inline]
+    pub fn static_stiffness_n_per_m(&self, d_m: f64) -> f64 {
+        if d_m > 0.0 {
+            self.stiffness_n_per_m
+        } else {
+            0.0
+        }
+    }
+
+    /// Energy stored in eq. 1's contact spring at penetration `d_m`, J: K_G/2 max(d, 0)^2,
+    /// the potential of [`Self::static_normal_force_n`] (the damper stores none).
+    #[inline]
+    pub fn elastic_energy_j(&self, d_m: f64) -> f64 {
+        0.5 * self.stiffness_n_per_m * d_m.max(0.0).powi(2)
+    }
+
     /// Friction force along the wall on the tip, N, for slip velocity `v_m_s` of the
     /// tip relative to the wall and normal force `normal_n` (eq. 2):
     /// F_R = -mu_k N sat(v / gamma), sat(s) = clamp(s, -1, 1).

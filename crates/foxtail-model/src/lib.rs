@@ -25,7 +25,7 @@ pub mod material;
 pub mod overrides;
 pub mod trig;
 
-pub use bristle::{BristleGeometry, LinkageSpring};
+pub use bristle::{BristleGeometry, LinkEnd, LinkageSpring};
 pub use config::{BristleSetup, BristleSetupConfig, TABLE1_JSON};
 pub use contact::{ContactLaw, ContactMode, FrictionMode, KinkBand, NormalMode};
 pub use error::ModelError;

@@ -136,6 +136,12 @@ pub struct Equilibrium {
     pub iterations: usize,
     /// Final scaled residual.
     pub residual: f64,
+    /// How deep the deepest joint between links (tip excluded, root included) is
+    /// inside the wall, m;
+    /// negative: every joint is clear by at least that much. The statics lets only
+    /// the tip touch the wall, so a positive value flags a shape whose joints the
+    /// dynamics' joint contact (`simulation.joint_wall_contact`) would push back.
+    pub deepest_joint_penetration_m: f64,
 }
 
 /// Tangent stiffness dR/dtheta (row-major n x n) at a shape carrying normal force
@@ -241,7 +247,24 @@ pub fn build_equilibrium(
         stability: stability(sys.setup, ground, theta, tip.normal_force_n, ratio),
         iterations: report.iterations,
         residual: report.residual,
+        deepest_joint_penetration_m: deepest_joint_penetration_m(sys.setup, theta, body),
     }
+}
+
+/// The deepest penetration of any joint between links (the tip excluded, the root
+/// included: a one-link bristle has no other) into the wall, m, for link angles `theta` with the root at `body_height_m`: the same chain
+/// walk as the dynamics' contact points (foxtail-model's [`LinkageSpring::walk`]).
+///
+/// [`LinkageSpring::walk`]: foxtail_model::LinkageSpring::walk
+pub fn deepest_joint_penetration_m(setup: &BristleSetup, theta: &[f64], body_height_m: f64) -> f64 {
+    let n = theta.len();
+    let rest = vec![0.0; n];
+    setup
+        .linkage
+        .walk(1.0, [0.0, body_height_m], [0.0, 0.0], theta, &rest)
+        .take(n.saturating_sub(1))
+        .map(|link| setup.ground_height_m - link.end_m[1])
+        .fold(setup.ground_height_m - body_height_m, f64::max)
 }
 
 /// Start shapes for the branch search: straight, folded past vertical, C and S.

@@ -29,7 +29,9 @@ pub mod rigid;
 pub mod sweep;
 pub mod system;
 
-pub use equilibrium::{Branch, Equilibrium, Ground, LoadCase, Stability};
+pub use equilibrium::{
+    deepest_joint_penetration_m, Branch, Equilibrium, Ground, LoadCase, Stability,
+};
 pub use error::StaticsError;
 pub use force_ratio::{
     critical_height_m, equilibrium_report, force_ratio_at_height, reference_height_m,

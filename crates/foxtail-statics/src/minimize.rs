@@ -88,7 +88,7 @@ impl Energy<'_> {
                 let (kd, active) = if rigid {
                     (ks, true)
                 } else {
-                    (s.contact.stiffness_n_per_m, d > 0.0)
+                    (s.contact.static_stiffness_n_per_m(d), d > 0.0)
                 };
                 let ex = dx - tip_dx_m;
                 e += 0.5 * ks * ex * ex;

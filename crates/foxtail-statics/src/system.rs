@@ -169,7 +169,7 @@ impl<'a> EquilibriumSystem<'a> {
         let (normal, penetration) = match self.normal {
             NormalMode::Penalty { body_height_m } => {
                 let d = s.ground_height_m - (body_height_m + tip_dy);
-                (s.contact.stiffness_n_per_m * d.max(0.0), d)
+                (s.contact.static_normal_force_n(d), d)
             }
             NormalMode::Rigid { body_height_m } => {
                 let d = s.ground_height_m - (body_height_m + tip_dy);
@@ -236,8 +236,8 @@ impl<'a> EquilibriumSystem<'a> {
             TangentialMode::Pinned { .. } => 0.0,
         };
         let dn_coef = match self.normal {
-            NormalMode::Penalty { .. } if tip.penetration_m > 0.0 => {
-                -s.contact.stiffness_n_per_m * l
+            NormalMode::Penalty { .. } => {
+                -s.contact.static_stiffness_n_per_m(tip.penetration_m) * l
             }
             _ => 0.0,
         };
@@ -313,7 +313,7 @@ impl<'a> EquilibriumSystem<'a> {
             + s.linkage.gravity_energy_j(theta, s.gravity_m_s2)
             + s.linkage.link_mass_kg * s.gravity_m_s2 * root_y * theta.len() as f64;
         if let NormalMode::Penalty { .. } = self.normal {
-            e += 0.5 * s.contact.stiffness_n_per_m * tip.penetration_m.max(0.0).powi(2);
+            e += s.contact.elastic_energy_j(tip.penetration_m);
         }
         e
     }

@@ -266,6 +266,35 @@ fn no_joint_nears_the_wall_over_the_paper_heights() {
                 clearance > 1e-3,
                 "at {h_mm} mm a joint comes within {clearance} m of the wall"
             );
+            // the equilibrium reports the same, through the chain walk the dynamics'
+            // contact points use
+            assert!(
+                (eq.deepest_joint_penetration_m + clearance).abs() < 1e-12,
+                "at {h_mm} mm: reported {} m, joint positions give {} m",
+                eq.deepest_joint_penetration_m,
+                -clearance
+            );
         }
+    }
+}
+
+/// A straight bristle leaning at theta with its root at height h has its last joint
+/// (the (n-1)th link end) at h - (n-1) l cos theta: the reported penetration is the
+/// wall's height minus that, inside the wall or clear of it.
+#[test]
+fn joint_penetration_of_a_straight_bristle_is_closed_form() {
+    let setup = BristleSetup::table1();
+    let n = setup.linkage.n_links;
+    let l = setup.linkage.link_length_m;
+    let ground = setup.ground_height_m;
+    for (theta_deg, h_mm) in [(15.0f64, 14.0), (60.0, 3.0), (80.0, 1.0), (89.0, 0.1)] {
+        let theta = theta_deg.to_radians();
+        let h = ground + h_mm * 1e-3;
+        let got = foxtail_statics::deepest_joint_penetration_m(&setup, &vec![theta; n], h);
+        let want = ground - (h - (n - 1) as f64 * l * theta.cos());
+        assert!(
+            (got - want).abs() < 1e-15,
+            "{theta_deg} deg at {h_mm} mm: {got} m, closed form {want} m"
+        );
     }
 }
