@@ -69,17 +69,26 @@ pub fn optimize_cmd(a: &OptimizeArgs) -> anyhow::Result<()> {
         return Err(UsageError("--budget-s must be > 0".into()).into());
     }
     let ckpt = a.out.join("checkpoint");
-    let run_key = json!({
+    // what decides the search's answer: the re-checks run after it, so a changed
+    // `recheck` section resumes the search and re-runs only the re-checks
+    let search_key = |key: &mut Value| {
+        if let Some(c) = key.get_mut("config").and_then(Value::as_object_mut) {
+            c.remove("recheck");
+        }
+    };
+    let mut run_key = json!({
         "config": problem.config_json,
         "seed": a.seed,
         "budget_evals": a.budget_evals,
         "budget_s": a.budget_s,
     });
+    search_key(&mut run_key);
     let key_file = ckpt.join("run.json");
     if a.resume {
         match std::fs::read_to_string(&key_file) {
             Ok(t) => {
-                let stored: Value = serde_json::from_str(&t).unwrap_or(Value::Null);
+                let mut stored: Value = serde_json::from_str(&t).unwrap_or(Value::Null);
+                search_key(&mut stored);
                 if stored != run_key {
                     return Err(UsageError(format!(
                         "--resume {}: the checkpoint there is of another config, seed or budget; rerun without --resume to start over",
@@ -202,6 +211,28 @@ fn print_summary(
             c.relative_change
                 .map(|x| format!("{:+.3} %", 100.0 * x))
                 .unwrap_or_else(|| "-".into())
+        );
+    }
+    for c in &r.rejected {
+        let why: Vec<String> = c
+            .rechecks
+            .iter()
+            .map(|k| match (&k.evaluation.reason, k.relative_change) {
+                (Some(reason), _) => format!("{}: {reason}", k.name),
+                (None, Some(x)) => format!("{}: {:+.3} %", k.name, 100.0 * x),
+                (None, None) => format!("{}: not comparable", k.name),
+            })
+            .collect();
+        eprintln!(
+            "  passed over {} (not confirmed: {})",
+            fmt_obj(c.objective),
+            why.join("; ")
+        );
+    }
+    if !r.confirmed {
+        eprintln!(
+            "  warning: the re-checks do not confirm the recommendation (nor any of the {} next-best designs); see `design.rechecks` in recommended.json",
+            r.rejected.len().saturating_sub(1)
         );
     }
     eprintln!("  wrote {}/", out.display());

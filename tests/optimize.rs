@@ -317,6 +317,11 @@ fn bad_configs_name_the_field_and_exit_2() {
             "environments[0].mu_k",
         ),
         (
+            "recheck",
+            Box::new(|v| v["recheck"] = serde_json::json!({"max_relative_change": 0.0})),
+            "recheck.max_relative_change",
+        ),
+        (
             "unknown",
             Box::new(|v| v["search"]["populaton"] = 3.into()),
             "unknown field `populaton`",

@@ -188,6 +188,15 @@ pub struct RecheckConfig {
     /// cannot resolve its stick-slip corners the re-check fails at a bounded cost.
     #[serde(default = "recheck_steps")]
     pub max_steps_per_run: usize,
+    /// A re-check confirms the design when it runs and changes the objective by at most
+    /// this fraction (default 0.05).
+    #[serde(default = "five_percent")]
+    pub max_relative_change: f64,
+    /// When the best design's re-checks do not confirm it, re-check up to this many
+    /// next-best designs the full dynamics scored, in order, and recommend the first
+    /// one they confirm (default 3; 0: recommend the best design, confirmed or not).
+    #[serde(default = "three")]
+    pub fallback_candidates: usize,
 }
 
 impl Default for RecheckConfig {
@@ -196,6 +205,8 @@ impl Default for RecheckConfig {
             half_tolerances: true,
             characteristic_velocity_divisor: 10.0,
             max_steps_per_run: recheck_steps(),
+            max_relative_change: five_percent(),
+            fallback_candidates: three(),
         }
     }
 }
@@ -252,6 +263,12 @@ fn yes() -> bool {
 }
 fn ten() -> f64 {
     10.0
+}
+fn five_percent() -> f64 {
+    0.05
+}
+fn three() -> usize {
+    3
 }
 
 impl OptimizeConfig {
@@ -430,6 +447,13 @@ impl OptimizeConfig {
             return Err(bad(
                 "recheck.characteristic_velocity_divisor",
                 format!("{d} must be >= 0 (0 or 1 skips the re-check)"),
+            ));
+        }
+        let c = self.recheck.max_relative_change;
+        if !(c.is_finite() && c > 0.0) {
+            return Err(bad(
+                "recheck.max_relative_change",
+                format!("{c} must be > 0 (a fraction: 0.05 accepts a 5 % change)"),
             ));
         }
         Ok(())

@@ -62,6 +62,28 @@ pub struct Recheck {
     pub relative_change: Option<f64>,
 }
 
+impl Recheck {
+    /// Whether this re-check confirms the design: it ran, and changed the objective
+    /// by at most `max_relative_change` (a fraction).
+    pub fn confirms(&self, max_relative_change: f64) -> bool {
+        self.evaluation.status == Status::Ok
+            && self
+                .relative_change
+                .is_some_and(|c| c.abs() <= max_relative_change)
+    }
+}
+
+/// A design better than the recommendation that its re-checks did not confirm.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RejectedCandidate {
+    /// Its parameters (physical).
+    pub parameters: Vec<f64>,
+    /// Its full-dynamics objective.
+    pub objective: Option<f64>,
+    /// Its re-checks.
+    pub rechecks: Vec<Recheck>,
+}
+
 /// The statics of one recommended bristle at its own wall gap.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BristleReport {
@@ -106,6 +128,12 @@ pub struct OptimizeReport {
     pub baselines: Vec<(Baseline, Evaluation)>,
     /// The re-checks.
     pub rechecks: Vec<Recheck>,
+    /// Whether the re-checks confirm the recommendation (every one ran and changed
+    /// the objective by at most `recheck.max_relative_change`); true when skipped.
+    pub confirmed: bool,
+    /// Better designs whose re-checks did not confirm them, best first
+    /// (`recheck.fallback_candidates`).
+    pub rejected: Vec<RejectedCandidate>,
     /// Per-bristle statics.
     pub bristles: Vec<BristleReport>,
 }
@@ -333,7 +361,12 @@ impl OptimizeProblem {
             opts.checkpoints.as_deref(),
             hooks,
         )?;
-        let best = &report.history[report.best];
+        let (chosen, rechecks, confirmed, rejected) = if opts.skip_rechecks {
+            (report.best, Vec::new(), true, Vec::new())
+        } else {
+            self.confirmed_choice(&report)
+        };
+        let best = &report.history[chosen];
         let parameters = self.space.to_physical(&best.unit);
         let values = self.space.bristle_values(self.scenario(), &parameters);
         let evaluation = best.evaluation.clone();
@@ -349,11 +382,6 @@ impl OptimizeProblem {
                 (b, e)
             })
             .collect();
-        let rechecks = if opts.skip_rechecks {
-            Vec::new()
-        } else {
-            self.rechecks(&values, &evaluation)
-        };
         let bristles = self.bristle_statics(&values);
         Ok(OptimizeReport {
             search: report,
@@ -362,8 +390,70 @@ impl OptimizeProblem {
             evaluation,
             baselines: baseline_evals,
             rechecks,
+            confirmed,
+            rejected,
             bristles,
         })
+    }
+
+    /// The design to recommend: the best one the full dynamics scored if its
+    /// re-checks confirm it, else the first of the next `recheck.fallback_candidates`
+    /// (distinct, scored by the same evaluator, best first) whose re-checks do; if none
+    /// does, the best one, unconfirmed. Returns its history index, its re-checks,
+    /// whether they confirm it, and the candidates rejected before it.
+    fn confirmed_choice(
+        &self,
+        report: &SearchReport,
+    ) -> (usize, Vec<Recheck>, bool, Vec<RejectedCandidate>) {
+        let r = &self.config.recheck;
+        let evaluator = &report.history[report.best].evaluation.evaluator;
+        let mut order: Vec<usize> = (0..report.history.len())
+            .filter(|&i| {
+                let e = &report.history[i].evaluation;
+                e.status == Status::Ok && e.objective.is_some() && &e.evaluator == evaluator
+            })
+            .collect();
+        // best first; ties in history order, so the search's own best leads
+        order.sort_by(|&a, &b| {
+            let (ca, cb) = (
+                report.history[a].evaluation.cost(),
+                report.history[b].evaluation.cost(),
+            );
+            ca.total_cmp(&cb).then(a.cmp(&b))
+        });
+        if let Some(at) = order.iter().position(|&i| i == report.best) {
+            order[..=at].rotate_right(1);
+        }
+        let mut seen: Vec<Vec<u64>> = Vec::new();
+        order.retain(|&i| {
+            let key: Vec<u64> = report.history[i].unit.iter().map(|v| v.to_bits()).collect();
+            let fresh = !seen.contains(&key);
+            seen.push(key);
+            fresh
+        });
+        order.truncate(1 + r.fallback_candidates);
+        let mut rejected = Vec::new();
+        let mut first: Option<Vec<Recheck>> = None;
+        for &i in &order {
+            let h = &report.history[i];
+            let parameters = self.space.to_physical(&h.unit);
+            let values = self.space.bristle_values(self.scenario(), &parameters);
+            let checks = self.rechecks(&values, &h.evaluation);
+            if checks.iter().all(|c| c.confirms(r.max_relative_change)) {
+                return (i, checks, true, rejected);
+            }
+            if first.is_none() {
+                first = Some(checks.clone());
+            }
+            rejected.push(RejectedCandidate {
+                parameters,
+                objective: h.evaluation.objective,
+                rechecks: checks,
+            });
+        }
+        // nothing confirmed: the best design, flagged
+        let checks = first.unwrap_or_default();
+        (report.best, checks, false, rejected)
     }
 
     /// The full-dynamics re-checks: half the tolerances, and the characteristic
@@ -574,6 +664,19 @@ impl OptimizeProblem {
                 "wall_time_s": r.evaluation.wall_time_s,
                 "status": r.evaluation.status, "reason": r.evaluation.reason,
             })).collect::<Vec<_>>(),
+            "confirmed": report.confirmed,
+            "confirmed_means": format!(
+                "every re-check ran and changed the objective by at most {} %",
+                100.0 * self.config.recheck.max_relative_change
+            ),
+            "rejected_candidates": report.rejected.iter().map(|c| json!({
+                "objective": c.objective,
+                "parameters": names.iter().zip(&c.parameters).map(|(n, v)| json!({"name": n, "value": v})).collect::<Vec<_>>(),
+                "rechecks": c.rechecks.iter().map(|r| json!({
+                    "name": r.name, "objective": r.evaluation.objective, "relative_change": r.relative_change,
+                    "status": r.evaluation.status, "reason": r.evaluation.reason,
+                })).collect::<Vec<_>>(),
+            })).collect::<Vec<_>>(),
             "baselines": baselines,
             "parameters": names.iter().zip(&report.parameters).map(|(n, v)| json!({"name": n, "value": v})).collect::<Vec<_>>(),
             "bristles": report.bristles,
@@ -586,5 +689,38 @@ impl OptimizeProblem {
             "optimize_config": self.config_json,
         }));
         sc
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn recheck(status: Status, relative_change: Option<f64>) -> Recheck {
+        Recheck {
+            name: "half tolerances".into(),
+            evaluation: Evaluation {
+                objective: relative_change.map(|c| 1.0 + c),
+                status,
+                reason: None,
+                environments: Vec::new(),
+                evaluator: "full".into(),
+                wall_time_s: 0.0,
+                violation: 0.0,
+            },
+            relative_change,
+        }
+    }
+
+    /// A re-check confirms a design only when it ran and moved the objective by no
+    /// more than the allowed fraction, in either direction.
+    #[test]
+    fn a_recheck_confirms_only_a_run_within_the_allowed_change() {
+        assert!(recheck(Status::Ok, Some(0.049)).confirms(0.05));
+        assert!(recheck(Status::Ok, Some(-0.05)).confirms(0.05));
+        assert!(!recheck(Status::Ok, Some(0.051)).confirms(0.05));
+        assert!(!recheck(Status::Ok, Some(-0.2)).confirms(0.05));
+        assert!(!recheck(Status::Ok, None).confirms(0.05));
+        assert!(!recheck(Status::Failed, None).confirms(0.05));
     }
 }
