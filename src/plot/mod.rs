@@ -106,6 +106,17 @@ fn ensure_font() -> Result<()> {
     }
 }
 
+/// Width of `text` in the bundled font at `size`, pixels (0 if it cannot be measured).
+fn text_width(text: &str, size: f64) -> f64 {
+    if ensure_font().is_err() {
+        return 0.0;
+    }
+    font(size)
+        .font
+        .box_size(text)
+        .map_or(0.0, |(w, _)| f64::from(w))
+}
+
 /// Converts any displayable plotting error into an [`anyhow::Error`].
 fn draw_err<E: std::fmt::Display>(e: E) -> anyhow::Error {
     anyhow!("plotting failed: {e}")

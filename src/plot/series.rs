@@ -7,11 +7,12 @@ use anyhow::{anyhow, Result};
 use plotters::coord::Shift;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::{
     draw_centered_note, draw_err, draw_legend, draw_no_data, draw_runs, font, format_log_label,
-    linear, padded_log_range, padded_range, render_by_extension, runs, series_extent, to_log,
-    Bounds, Extent, Figure, LogAxis, Series, MARKER_COLOR,
+    linear, padded_log_range, padded_range, render_by_extension, runs, series_extent, text_width,
+    to_log, Bounds, Extent, Figure, LogAxis, Series, MARKER_COLOR,
 };
 
 /// Size of the single-panel line-plot figure, in pixels.
@@ -79,6 +80,10 @@ pub fn line_svg(
 /// Stacked line-plot panels sharing the x axis (one per `(title, y label, series)`):
 /// the layout of the paper's multi-graph result figures (e.g. figure 27).
 ///
+/// Each panel's legend stands in a column to the right of the plots, beside its
+/// panel, so it never covers data; the column is as wide as the longest label,
+/// and every panel keeps the same plot width so the x axes line up.
+///
 /// The extension of `path` picks the backend: PNG for `.png`, SVG otherwise.
 pub fn stacked_svg(
     path: &Path,
@@ -90,7 +95,81 @@ pub fn stacked_svg(
         .ok()
         .and_then(|n| n.checked_mul(STACKED_PANEL_HEIGHT))
         .ok_or_else(|| anyhow!("{n} stacked panels are too many to draw"))?;
-    render_by_extension(path, (LINE_SIZE.0, height), &Stacked { x_label, panels })
+    let widest = panels
+        .iter()
+        .flat_map(|(_, _, series)| legend_entries(series))
+        .map(|s| text_width(&s.label, LEGEND_FONT))
+        .fold(0.0, f64::max);
+    let legend_w = if widest > 0.0 {
+        (widest + f64::from(LEGEND_SAMPLE_W + 4 * LEGEND_PAD)).min(LEGEND_MAX_W) as u32
+    } else {
+        0
+    };
+    render_by_extension(
+        path,
+        (LINE_SIZE.0 + legend_w, height),
+        &Stacked {
+            x_label,
+            panels,
+            legend_w,
+        },
+    )
+}
+
+/// Font size of the legend labels in the column beside stacked panels.
+const LEGEND_FONT: f64 = 14.0;
+/// Length of the line sample before each legend label, in pixels.
+const LEGEND_SAMPLE_W: u32 = 24;
+/// Padding around and between legend samples and labels, in pixels.
+const LEGEND_PAD: u32 = 8;
+/// Widest legend column; longer labels are cut by the figure's edge.
+const LEGEND_MAX_W: f64 = 360.0;
+/// Top of the first legend row in a panel, level with the top of the plot area
+/// (the panel caption and the chart margin above it), in pixels.
+const LEGEND_TOP: i32 = 52;
+/// Height of one legend row, in pixels (less when a panel has many series).
+const LEGEND_ROW_H: i32 = 20;
+
+/// The series a legend lists: labelled and with at least one finite point.
+fn legend_entries(series: &[Series]) -> impl Iterator<Item = &Series> {
+    series.iter().filter(|s| {
+        !s.label.is_empty() && s.points.iter().any(|(x, y)| x.is_finite() && y.is_finite())
+    })
+}
+
+/// The legend of `series` as a column of rows (line sample, label) in `area`,
+/// from the top of the plot area down; rows shrink to fit a long list.
+fn draw_side_legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    series: &[Series],
+) -> Result<()> {
+    let entries: Vec<&Series> = legend_entries(series).collect();
+    if entries.is_empty() {
+        return Ok(());
+    }
+    let (_, h) = area.dim_in_pixel();
+    let room = i32::try_from(h).unwrap_or(i32::MAX) - LEGEND_TOP - 50;
+    let n = i32::try_from(entries.len()).unwrap_or(i32::MAX);
+    let row = (room / n.max(1)).clamp(12, LEGEND_ROW_H);
+    let pad = LEGEND_PAD as i32;
+    let sample = LEGEND_SAMPLE_W as i32;
+    for (k, s) in entries.iter().enumerate() {
+        let y = LEGEND_TOP + row / 2 + row * k as i32;
+        let style = s.color.stroke_width(2);
+        let line = vec![(pad, y), (pad + sample, y)];
+        if s.dashed {
+            area.draw(&DashedPathElement::new(line, 6, 4, style))
+                .map_err(draw_err)?;
+        } else {
+            area.draw(&PathElement::new(line, style))
+                .map_err(draw_err)?;
+        }
+        let text =
+            font(if row < 16 { 12.0 } else { LEGEND_FONT }).pos(Pos::new(HPos::Left, VPos::Center));
+        area.draw(&Text::new(s.label.clone(), (2 * pad + sample, y), text))
+            .map_err(draw_err)?;
+    }
+    Ok(())
 }
 
 /// Arguments of [`line_svg`].
@@ -103,7 +182,14 @@ struct LinePlot<'a> {
 
 impl Figure for LinePlot<'_> {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()> {
-        draw_line_plot(root, self.title, self.x_label, self.y_label, self.series)
+        draw_line_plot(
+            root,
+            self.title,
+            self.x_label,
+            self.y_label,
+            self.series,
+            true,
+        )
     }
 }
 
@@ -111,6 +197,8 @@ impl Figure for LinePlot<'_> {
 struct Stacked<'a> {
     x_label: &'a str,
     panels: &'a [(String, String, Vec<Series>)],
+    /// Width of the legend column, pixels (0: no legends).
+    legend_w: u32,
 }
 
 impl Figure for Stacked<'_> {
@@ -118,7 +206,10 @@ impl Figure for Stacked<'_> {
         let n = self.panels.len().max(1);
         root.fill(&WHITE).map_err(draw_err)?;
         for (area, (title, y_label, series)) in root.split_evenly((n, 1)).iter().zip(self.panels) {
-            draw_line_plot(area, title, self.x_label, y_label, series)?;
+            let (w, _) = area.dim_in_pixel();
+            let (plot, legend) = area.split_horizontally(w.saturating_sub(self.legend_w));
+            draw_line_plot(&plot, title, self.x_label, y_label, series, false)?;
+            draw_side_legend(&legend, series)?;
         }
         Ok(())
     }
@@ -160,6 +251,7 @@ fn draw_line_plot<DB: DrawingBackend>(
     x_label: &str,
     y_label: &str,
     series: &[Series],
+    legend: bool,
 ) -> Result<()> {
     let (ex, ey) = series_extent(series, linear);
     if ex.get().is_none() {
@@ -190,7 +282,7 @@ fn draw_line_plot<DB: DrawingBackend>(
     for s in series {
         any_label |= draw_runs(&mut chart, s, runs(&s.points, linear), &bounds)?;
     }
-    if any_label {
+    if any_label && legend {
         draw_legend(&mut chart)?;
     }
     Ok(())
@@ -390,6 +482,60 @@ mod tests {
         )
         .expect("single point plot");
         assert_nonempty(&p);
+    }
+
+    /// The x of every SVG `<text>` element whose content is `label`.
+    fn text_xs(svg: &str, label: &str) -> Vec<f64> {
+        svg.split("<text")
+            .skip(1)
+            .filter_map(|el| {
+                let (tag, rest) = el.split_once('>')?;
+                let content = rest.split("</text>").next()?.trim();
+                let x = tag.split("x=\"").nth(1)?.split('"').next()?;
+                (content == label).then(|| x.parse().ok()).flatten()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn stacked_legends_stand_beside_the_plots() {
+        let dir = out_dir("stacked-legend");
+        let p = dir.join("stacked.svg");
+        let rows: Vec<Series> = (1..=16)
+            .map(|b| {
+                series(
+                    if b == 1 { "a long legend label" } else { "" },
+                    vec![(0.0, f64::from(b)), (10.0, f64::from(b))],
+                    BLUE,
+                    false,
+                )
+            })
+            .collect();
+        let panels = vec![
+            ("rows".to_string(), "bristle".to_string(), rows),
+            (
+                "two".to_string(),
+                "y".to_string(),
+                vec![series(
+                    "second panel",
+                    vec![(0.0, 0.0), (10.0, 1.0)],
+                    RED,
+                    true,
+                )],
+            ),
+        ];
+        stacked_svg(&p, "t (s)", &panels).expect("stacked");
+        let svg = std::fs::read_to_string(&p).expect("read svg");
+        // the plots keep the figure's usual width; the legend text starts right of it
+        // (once each: no legend box is drawn over the plots as well)
+        for label in ["a long legend label", "second panel"] {
+            let xs = text_xs(&svg, label);
+            assert_eq!(xs.len(), 1, "{label}: {xs:?}");
+            assert!(
+                xs[0] >= f64::from(LINE_SIZE.0),
+                "{label} at x = {xs:?}, inside the plots"
+            );
+        }
     }
 
     #[test]

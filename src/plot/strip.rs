@@ -15,7 +15,7 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use super::animation::Frame;
 use super::{
     draw_centered_note, draw_err, draw_no_data, font, format_value, linear, padded_range,
-    render_by_extension, runs, Extent, Figure,
+    render_by_extension, runs, text_width, Extent, Figure,
 };
 
 /// At most this many panels in a row; more frames wrap into further rows.
@@ -197,14 +197,6 @@ impl Layout {
             caption_font,
         })
     }
-}
-
-/// Width of `text` in the bundled font at `size`, pixels (0 if it cannot be measured).
-fn text_width(text: &str, size: f64) -> f64 {
-    font(size)
-        .font
-        .box_size(text)
-        .map_or(0.0, |(w, _)| f64::from(w))
 }
 
 /// `text`, shortened with "..." if needed to fit `max_w` pixels at font `size`,
