@@ -162,18 +162,20 @@ fn write_study(out: &StudyOutput, dir: &Path) -> anyhow::Result<Vec<String>> {
         csv(dir, &s.name, &text, &mut files)?;
     }
     for st in &out.strips {
-        let r = out
-            .runs
-            .get(st.run)
-            .context("a strip names a run the study did not keep")?;
-        let frames: Vec<(String, animation::Frame)> = st
-            .frames
-            .iter()
-            .filter_map(|(t, cap)| {
-                frame_near(r, *t).map(|f| (format!("t = {:.2} s: {cap}", f.t_s), f))
-            })
-            .collect();
-        let upper = animation::upper_sides(&r.built.model);
+        let mut frames: Vec<(String, animation::Frame)> = Vec::new();
+        let mut upper = Vec::new();
+        for fr in &st.frames {
+            let r = out
+                .runs
+                .get(fr.run)
+                .context("a strip names a run the study did not keep")?;
+            if upper.is_empty() {
+                upper = animation::upper_sides(&r.built.model);
+            }
+            if let Some(f) = frame_near(r, fr.t_s) {
+                frames.push((format!("t = {:.2} s: {}", f.t_s, fr.caption), f));
+            }
+        }
         both(dir, &st.name, &mut files, |p| {
             plot::robot_strip(p, &st.title, &frames, &upper)
         })?;

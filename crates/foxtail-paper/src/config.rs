@@ -221,6 +221,20 @@ pub struct PressDepthStudy {
     /// The curve is "nonlinear" when its largest and smallest chord slopes differ
     /// by at least this factor.
     pub min_slope_ratio: f64,
+    /// The bristle length of the illustration (figure 18a: that bristle at the
+    /// deepest point of each press), mm; one of `lengths_mm`. Default: the middle one.
+    #[serde(default)]
+    pub strip_length_mm: Option<f64>,
+}
+
+impl PressDepthStudy {
+    /// Index into `lengths_mm` of the illustrated bristle.
+    pub fn strip_length_index(&self) -> Option<usize> {
+        match self.strip_length_mm {
+            Some(l) => self.lengths_mm.iter().position(|&x| x == l),
+            None => (!self.lengths_mm.is_empty()).then_some(self.lengths_mm.len() / 2),
+        }
+    }
 }
 
 /// Figure 19.
@@ -321,6 +335,77 @@ pub enum GaitCheck {
         /// The paper's words.
         paper: String,
     },
+    /// The time-mean tip friction of group `group` (of `study.friction_groups`)
+    /// over `[from_s, to_s]` has the sign `expect` (`positive` or `negative`) with
+    /// a magnitude of at least `min_abs_n` (figure 31: which bristles hold).
+    FrictionSign {
+        /// Run label.
+        run: String,
+        /// Group label.
+        group: String,
+        /// Window start, s.
+        from_s: f64,
+        /// Window end, s.
+        to_s: f64,
+        /// positive or negative.
+        expect: String,
+        /// Least magnitude of the mean, N.
+        min_abs_n: f64,
+        /// The paper's words.
+        paper: String,
+    },
+    /// Over the steady cycles (after the first), the correlation coefficient of
+    /// the tip friction of groups `a` and `b` is at most `max_correlation` (figure
+    /// 34: one rises as the other falls).
+    FrictionCorrelation {
+        /// Run label.
+        run: String,
+        /// Group label.
+        a: String,
+        /// Group label.
+        b: String,
+        /// Largest correlation coefficient.
+        max_correlation: f64,
+        /// The paper's words.
+        paper: String,
+    },
+    /// Over the steady cycles, the tip friction of group `group` changes sign at
+    /// least `min_per_cycle` times per cycle on average (a change counts once the
+    /// force passes a tenth of its steady peak magnitude on the other side;
+    /// figure 34: it alternately increases and decreases).
+    FrictionSignChanges {
+        /// Run label.
+        run: String,
+        /// Group label.
+        group: String,
+        /// Least mean number of sign changes per steady cycle.
+        min_per_cycle: f64,
+        /// The paper's words.
+        paper: String,
+    },
+}
+
+/// Tip friction summed over groups of bristles (figures 31 and 34 group the
+/// bristles by index along the body, upper and lower together).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FrictionGroups {
+    /// The paper's figure number.
+    pub figure: u32,
+    /// The run label the figure draws.
+    pub run: String,
+    /// The groups.
+    pub groups: Vec<FrictionGroup>,
+}
+
+/// One group of bristles.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FrictionGroup {
+    /// Label, e.g. "bristles 7, 8".
+    pub label: String,
+    /// Bristle names, as the scenario names them (e.g. `L7`, `U7`).
+    pub bristles: Vec<String>,
 }
 
 /// A section 4 robot study.
@@ -334,6 +419,9 @@ pub struct GaitStudy {
     /// An optional strip of frames: the run label and (time s, caption) frames.
     #[serde(default)]
     pub strip: Option<GaitStrip>,
+    /// Tip friction grouped by bristle index (figures 31, 34), drawn and checked.
+    #[serde(default)]
+    pub friction_groups: Option<FrictionGroups>,
     /// Run every scenario a second time with these `--set` overrides and report its
     /// steady travel beside (no checks use it): the contact law a result replaced.
     #[serde(default)]
@@ -498,6 +586,9 @@ impl StudyConfig {
                         "needs at least 3 forces (a curve), and lengths must be positive",
                     );
                 }
+                if s.strip_length_index().is_none() {
+                    return err("study.strip_length_mm", "must be one of `lengths_mm`");
+                }
             }
             StudyKind::BristleCount(s) => {
                 if s.scenarios.len() < 3 {
@@ -511,7 +602,10 @@ impl StudyConfig {
                         GaitCheck::Travels { run, .. }
                         | GaitCheck::Window { run, .. }
                         | GaitCheck::RetreatFraction { run, .. }
-                        | GaitCheck::Continuous { run, .. } => vec![run],
+                        | GaitCheck::Continuous { run, .. }
+                        | GaitCheck::FrictionSign { run, .. }
+                        | GaitCheck::FrictionCorrelation { run, .. }
+                        | GaitCheck::FrictionSignChanges { run, .. } => vec![run],
                         GaitCheck::TravelRatio { run, reference, .. } => vec![run, reference],
                     };
                     for r in runs {
@@ -519,6 +613,35 @@ impl StudyConfig {
                             return err(
                                 "study.checks",
                                 &format!("name run `{r}`, which `study.runs` does not list"),
+                            );
+                        }
+                    }
+                    let groups: Vec<&str> = match c {
+                        GaitCheck::FrictionSign { group, .. }
+                        | GaitCheck::FrictionSignChanges { group, .. } => vec![group],
+                        GaitCheck::FrictionCorrelation { a, b, .. } => vec![a, b],
+                        _ => vec![],
+                    };
+                    for g in groups {
+                        let defined = s
+                            .friction_groups
+                            .as_ref()
+                            .is_some_and(|fg| fg.groups.iter().any(|x| x.label == g));
+                        if !defined {
+                            return err(
+                                "study.checks",
+                                &format!(
+                                    "name friction group `{g}`, which `study.friction_groups` \
+                                     does not define"
+                                ),
+                            );
+                        }
+                    }
+                    if let GaitCheck::FrictionSign { expect, .. } = c {
+                        if expect != "positive" && expect != "negative" {
+                            return err(
+                                "study.checks[].expect",
+                                "must be positive or negative (friction_sign)",
                             );
                         }
                     }
@@ -539,6 +662,17 @@ impl StudyConfig {
                 if let Some(st) = &s.strip {
                     if !known(&st.run) {
                         return err("study.strip.run", "must name one of `study.runs`");
+                    }
+                }
+                if let Some(fg) = &s.friction_groups {
+                    if !known(&fg.run) {
+                        return err("study.friction_groups.run", "must name one of `study.runs`");
+                    }
+                    if fg.groups.is_empty() || fg.groups.iter().any(|g| g.bristles.is_empty()) {
+                        return err(
+                            "study.friction_groups.groups",
+                            "must list groups of at least one bristle each",
+                        );
                     }
                 }
             }
@@ -562,5 +696,60 @@ impl StudyConfig {
             StudyKind::BristleCount(s) => s.scenarios.len(),
             StudyKind::Gait(s) => s.runs.len() * (1 + usize::from(s.compare_law.is_some())),
         }) as u64
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn fig(name: &str) -> String {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/paper");
+        std::fs::read_to_string(root.join(name)).expect("bundled config")
+    }
+
+    #[test]
+    fn the_bundled_friction_group_configs_load() {
+        for f in ["fig30-phase-difference.json", "fig33-carangiform.json"] {
+            let cfg = StudyConfig::from_json(&fig(f), f).expect(f);
+            let StudyKind::Gait(g) = cfg.study else {
+                panic!("{f}: not a gait study")
+            };
+            assert!(g.friction_groups.is_some(), "{f}");
+        }
+    }
+
+    #[test]
+    fn a_check_naming_an_undefined_friction_group_names_the_field() {
+        let text = fig("fig30-phase-difference.json").replacen(
+            "\"group\": \"bristles 7, 8\"",
+            "\"group\": \"bristles 9\"",
+            1,
+        );
+        let e = StudyConfig::from_json(&text, "x.json").expect_err("undefined group");
+        let msg = e.to_string();
+        assert!(
+            msg.contains("bristles 9") && msg.contains("study.checks"),
+            "{msg}"
+        );
+        let text = fig("fig30-phase-difference.json").replacen(
+            "\"expect\": \"positive\"",
+            "\"expect\": \"up\"",
+            1,
+        );
+        let msg = StudyConfig::from_json(&text, "x.json")
+            .expect_err("bad expect")
+            .to_string();
+        assert!(msg.contains("expect"), "{msg}");
+    }
+
+    #[test]
+    fn the_press_depth_strip_length_must_be_a_studied_length() {
+        let text = fig("fig18-press-depth.json")
+            .replace("\"strip_length_mm\": 15.0", "\"strip_length_mm\": 16.0");
+        let msg = StudyConfig::from_json(&text, "x.json")
+            .expect_err("16 mm is not studied")
+            .to_string();
+        assert!(msg.contains("strip_length_mm"), "{msg}");
     }
 }

@@ -14,9 +14,10 @@ use serde_json::json;
 
 use crate::check::{monotone_fraction, Check};
 use crate::config::{
-    BristleCountStudy, DragStudy, GaitCheck, GaitStudy, PressDepthStudy, PressReleaseStudy,
+    BristleCountStudy, DragStudy, FrictionGroups, GaitCheck, GaitStudy, PressDepthStudy,
+    PressReleaseStudy,
 };
-use crate::figure::{FigureSpec, LineSpec, PanelSpec, ShapesSpec, StripSpec, Table};
+use crate::figure::{FigureSpec, LineSpec, PanelSpec, ShapesSpec, StripFrame, StripSpec, Table};
 use crate::{PaperError, ScenarioRun, StudyOutput};
 
 /// Load `file` (relative to `root`) with `sets`, resolve its static start and run it.
@@ -508,12 +509,12 @@ pub fn press_release(
         ],
         markers: vec![],
     });
-    out.strips.push(StripSpec {
-        name: "strip".into(),
-        title: "Figure 15: pressing, then release".into(),
-        run: 0,
-        frames: s.strip.clone(),
-    });
+    out.strips.push(StripSpec::of_run(
+        "strip",
+        "Figure 15: pressing, then release".into(),
+        0,
+        &s.strip,
+    ));
     out.runs = runs;
     Ok(out)
 }
@@ -626,6 +627,47 @@ pub fn press_depth(
             .to_vec(),
         rows,
     });
+    // figure 18a: one bristle at rest and at the deepest point of each press, from
+    // the same runs (the frames share one window, so the body's shift shows)
+    let li = s.strip_length_index().unwrap_or(0);
+    let nf = s.peak_forces_n.len();
+    let kept: Vec<ScenarioRun> = runs.into_iter().skip(li * nf).take(nf).collect();
+    let mut frames = Vec::new();
+    for (j, (r, f)) in kept.iter().zip(&s.peak_forces_n).enumerate() {
+        let smp = &r.run.samples;
+        let Some(first) = smp.first() else { continue };
+        if j == 0 {
+            frames.push(StripFrame {
+                run: j,
+                t_s: first.t_s,
+                caption: "at rest".into(),
+            });
+        }
+        let deepest = smp
+            .iter()
+            .min_by(|a, b| a.segments[0][1].total_cmp(&b.segments[0][1]))
+            .unwrap_or(first);
+        frames.push(StripFrame {
+            run: j,
+            t_s: deepest.t_s,
+            caption: format!(
+                "{:.2} N: delta y_B {:.2} mm, delta x_B {:.2} mm",
+                f.abs(),
+                (first.segments[0][1] - deepest.segments[0][1]) * 1e3,
+                (deepest.segments[0][0] - first.segments[0][0]) * 1e3
+            ),
+        });
+    }
+    out.strips.push(StripSpec {
+        name: "strip".into(),
+        title: format!(
+            "Figure 18a: the {} mm bristle at the deepest point of each press (delta x_B so far; \
+             the net travel after release is figure 18b)",
+            s.lengths_mm[li]
+        ),
+        frames,
+    });
+    out.runs = kept;
     Ok(out)
 }
 
@@ -768,6 +810,83 @@ fn x_of(r: &ScenarioRun, what: &str, s: &Sample) -> Result<f64, PaperError> {
             ))
         })?;
     Ok(s.segments[i][0])
+}
+
+/// The summed tip friction of the named bristles at every sample, (t s, N).
+fn group_friction(r: &ScenarioRun, names: &[String]) -> Result<Vec<(f64, f64)>, PaperError> {
+    let idx = names
+        .iter()
+        .map(|n| {
+            r.built
+                .bristle_names
+                .iter()
+                .position(|b| b == n)
+                .ok_or_else(|| PaperError::Missing(format!("{}: no bristle named `{n}`", r.file)))
+        })
+        .collect::<Result<Vec<usize>, PaperError>>()?;
+    Ok(r.run
+        .samples
+        .iter()
+        .map(|s| (s.t_s, idx.iter().map(|&b| s.tips[b].friction_force_n).sum()))
+        .collect())
+}
+
+/// The time-mean of `pts` over `[t0, t1]` (trapezoids over the samples inside).
+fn window_mean(pts: &[(f64, f64)], t0: f64, t1: f64) -> f64 {
+    let inside: Vec<(f64, f64)> = pts
+        .iter()
+        .copied()
+        .filter(|p| p.0 >= t0 - 1e-12 && p.0 <= t1 + 1e-12)
+        .collect();
+    let span = match (inside.first(), inside.last()) {
+        (Some(a), Some(b)) if b.0 > a.0 => b.0 - a.0,
+        _ => return f64::NAN,
+    };
+    inside
+        .windows(2)
+        .map(|w| 0.5 * (w[0].1 + w[1].1) * (w[1].0 - w[0].0))
+        .sum::<f64>()
+        / span
+}
+
+/// Pearson's correlation coefficient of two equally sampled series.
+fn correlation(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len()) as f64;
+    let (ma, mb) = (a.iter().sum::<f64>() / n, b.iter().sum::<f64>() / n);
+    let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
+    for (x, y) in a.iter().zip(b) {
+        sab += (x - ma) * (y - mb);
+        saa += (x - ma) * (x - ma);
+        sbb += (y - mb) * (y - mb);
+    }
+    sab / (saa * sbb).sqrt()
+}
+
+/// Sign changes of `v`, each counted once the value passes `band` on the other
+/// side of zero (so round-off near zero does not count).
+fn sign_changes(v: &[f64], band: f64) -> usize {
+    let mut sign = 0i8;
+    let mut n = 0;
+    for &x in v {
+        let s = if x > band {
+            1
+        } else if x < -band {
+            -1
+        } else {
+            0
+        };
+        if s != 0 {
+            if sign != 0 && s != sign {
+                n += 1;
+            }
+            sign = s;
+        }
+    }
+    n
+}
+
+fn rms(v: &[f64]) -> f64 {
+    (v.iter().map(|x| x * x).sum::<f64>() / v.len().max(1) as f64).sqrt()
 }
 
 /// The section 4 robots: each run's travel per cycle and the paper's claims about
@@ -962,17 +1081,253 @@ pub fn gait(
                     paper,
                 ));
             }
+            GaitCheck::FrictionSign {
+                run,
+                group,
+                from_s,
+                to_s,
+                expect,
+                min_abs_n,
+                paper,
+            } => {
+                let pts = group_friction(find(run), group_names(s, group))?;
+                let m = window_mean(&pts, *from_s, *to_s);
+                let q = format!("mean tip friction of {group} from {from_s} to {to_s} s, {run}");
+                out.checks.push(if expect == "positive" {
+                    Check::at_least(&q, m, *min_abs_n, "N", paper)
+                } else {
+                    Check::at_most(&q, m, -min_abs_n, "N", paper)
+                });
+            }
+            GaitCheck::FrictionCorrelation {
+                run,
+                a,
+                b,
+                max_correlation,
+                paper,
+            } => {
+                let r = find(run);
+                let t_steady = r.run.samples[0].t_s + period(r)?;
+                let steady = |g: &str| -> Result<Vec<f64>, PaperError> {
+                    Ok(group_friction(r, group_names(s, g))?
+                        .into_iter()
+                        .filter(|p| p.0 >= t_steady)
+                        .map(|p| p.1)
+                        .collect())
+                };
+                out.checks.push(Check::at_most(
+                    &format!(
+                        "correlation of the tip friction of {a} and of {b}, steady cycles, {run}"
+                    ),
+                    correlation(&steady(a)?, &steady(b)?),
+                    *max_correlation,
+                    "",
+                    paper,
+                ));
+            }
+            GaitCheck::FrictionSignChanges {
+                run,
+                group,
+                min_per_cycle,
+                paper,
+            } => {
+                let r = find(run);
+                let p = period(r)?;
+                let t0 = r.run.samples[0].t_s;
+                let t_end = r.run.samples.last().map(|x| x.t_s).unwrap_or(t0);
+                let cycles = ((t_end - t0) / p + 1e-9).floor() - 1.0;
+                let v: Vec<f64> = group_friction(r, group_names(s, group))?
+                    .into_iter()
+                    .filter(|x| x.0 >= t0 + p && x.0 <= t0 + (cycles + 1.0) * p + 1e-9)
+                    .map(|x| x.1)
+                    .collect();
+                let peak = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+                out.checks.push(Check::at_least(
+                    &format!("sign changes of the tip friction of {group} per steady cycle, {run}"),
+                    sign_changes(&v, 0.1 * peak) as f64 / cycles,
+                    *min_per_cycle,
+                    "",
+                    paper,
+                ));
+            }
         }
+    }
+    if let Some(fg) = &s.friction_groups {
+        friction_groups_figure(fg, find(&fg.run), period(find(&fg.run))?, &mut out)?;
     }
     if let Some(st) = &s.strip {
         let idx = runs.iter().position(|r| r.label == st.run).unwrap_or(0);
-        out.strips.push(StripSpec {
-            name: "strip".into(),
-            title: format!("Figure {}: the phases, from the same run", st.figure),
-            run: idx,
-            frames: st.frames.clone(),
-        });
+        out.strips.push(StripSpec::of_run(
+            "strip",
+            format!("Figure {}: the phases, from the same run", st.figure),
+            idx,
+            &st.frames,
+        ));
     }
     out.runs = runs;
     Ok(out)
+}
+
+/// The bristles of friction group `label` (validated at load).
+fn group_names<'a>(s: &'a GaitStudy, label: &str) -> &'a [String] {
+    s.friction_groups
+        .as_ref()
+        .and_then(|fg| fg.groups.iter().find(|g| g.label == label))
+        .map(|g| g.bristles.as_slice())
+        .unwrap_or(&[])
+}
+
+/// Figures 31 and 34: the tip friction of each group against time, with the sum
+/// over every tip (dashed) and the groups' steady-cycle mean and rms as numbers.
+fn friction_groups_figure(
+    fg: &FrictionGroups,
+    r: &ScenarioRun,
+    period_s: f64,
+    out: &mut StudyOutput,
+) -> Result<(), PaperError> {
+    let t_steady = r.run.samples.first().map(|x| x.t_s).unwrap_or(0.0) + period_s;
+    let steady = |pts: &[(f64, f64)]| -> Vec<f64> {
+        pts.iter()
+            .filter(|p| p.0 >= t_steady)
+            .map(|p| p.1)
+            .collect()
+    };
+    // drawn over the steady cycles the checks read (the first carries the start)
+    let steady_pts = |pts: &[(f64, f64)]| -> Vec<(f64, f64)> {
+        pts.iter().copied().filter(|p| p.0 >= t_steady).collect()
+    };
+    let mut lines = Vec::new();
+    let mut numbers = serde_json::Map::new();
+    let mut rows = Vec::new();
+    for g in &fg.groups {
+        let pts = group_friction(r, &g.bristles)?;
+        let v = steady(&pts);
+        let mean = v.iter().sum::<f64>() / v.len().max(1) as f64;
+        numbers.insert(
+            g.label.clone(),
+            json!({ "bristles": g.bristles, "steady_mean_n": mean, "steady_rms_n": rms(&v) }),
+        );
+        rows.push(vec![
+            g.label.clone(),
+            g.bristles.join(" "),
+            format!("{mean:.6e}"),
+            format!("{:.6e}", rms(&v)),
+        ]);
+        lines.push(LineSpec::solid(g.label.clone(), steady_pts(&pts)));
+    }
+    let all: Vec<String> = r.built.bristle_names.clone();
+    let total = group_friction(r, &all)?;
+    let tv = steady(&total);
+    let group_rms: f64 = fg
+        .groups
+        .iter()
+        .filter_map(|g| numbers.get(&g.label)?.get("steady_rms_n")?.as_f64())
+        .sum();
+    numbers.insert("all_tips_steady_rms_n".into(), json!(rms(&tv)));
+    // the body's horizontal balance ties the groups together: with no other
+    // horizontal load, their sum is the robot's inertia and its joints' friction
+    numbers.insert(
+        "all_tips_rms_over_sum_of_group_rms".into(),
+        json!(rms(&tv) / group_rms),
+    );
+    rows.push(vec![
+        "all tips".into(),
+        all.join(" "),
+        format!("{:.6e}", tv.iter().sum::<f64>() / tv.len().max(1) as f64),
+        format!("{:.6e}", rms(&tv)),
+    ]);
+    lines.push(LineSpec::dashed("all tips (sum)", steady_pts(&total)));
+    out.number("friction_groups", serde_json::Value::Object(numbers));
+    out.figures.push(FigureSpec {
+        name: "friction_groups".into(),
+        title: format!(
+            "Figure {}: tip friction by bristle index, upper and lower summed, steady cycles \
+             of run {}",
+            fg.figure, r.label
+        ),
+        x_label: "time (s)".into(),
+        panels: vec![
+            PanelSpec {
+                title: format!(
+                    "Figure {}: tip friction by bristle index, upper and lower summed",
+                    fg.figure
+                ),
+                y_label: "F_R (N)".into(),
+                log_y: false,
+                lines,
+            },
+            PanelSpec {
+                title: "Body x".into(),
+                y_label: "x (mm)".into(),
+                log_y: false,
+                lines: vec![LineSpec {
+                    points: steady_pts(&body_x_line(r).points),
+                    ..body_x_line(r)
+                }],
+            },
+        ],
+        markers: vec![],
+    });
+    out.tables.push(Table {
+        name: "friction_groups_steady".into(),
+        header: ["group", "bristles", "steady_mean_n", "steady_rms_n"]
+            .map(String::from)
+            .to_vec(),
+        rows,
+    });
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// sin over `cycles` periods of 2 s, `n` samples per period.
+    fn sine(cycles: usize, n: usize, phase: f64) -> Vec<(f64, f64)> {
+        (0..=cycles * n)
+            .map(|k| {
+                let t = 2.0 * k as f64 / n as f64;
+                (t, (std::f64::consts::PI * t + phase).sin())
+            })
+            .collect()
+    }
+
+    #[test]
+    fn window_mean_is_the_time_mean() {
+        // mean of t over [1, 3] is 2; of sin(pi t) over half a period, 2 / pi
+        let ramp: Vec<(f64, f64)> = (0..=400)
+            .map(|k| (k as f64 * 0.01, k as f64 * 0.01))
+            .collect();
+        assert!((window_mean(&ramp, 1.0, 3.0) - 2.0).abs() < 1e-12);
+        let s = sine(2, 2000, 0.0);
+        assert!((window_mean(&s, 0.0, 1.0) - 2.0 / std::f64::consts::PI).abs() < 1e-6);
+        assert!((window_mean(&s, 1.0, 2.0) + 2.0 / std::f64::consts::PI).abs() < 1e-6);
+        assert!(window_mean(&s, 10.0, 11.0).is_nan());
+    }
+
+    #[test]
+    fn correlation_of_opposite_and_quarter_shifted_sines() {
+        let a: Vec<f64> = sine(3, 400, 0.0).iter().map(|p| p.1).collect();
+        let b: Vec<f64> = a.iter().map(|x| -0.3 * x).collect();
+        let c: Vec<f64> = sine(3, 400, std::f64::consts::FRAC_PI_2)
+            .iter()
+            .map(|p| p.1)
+            .collect();
+        assert!((correlation(&a, &b) + 1.0).abs() < 1e-12);
+        assert!((correlation(&a, &a) - 1.0).abs() < 1e-12);
+        assert!(correlation(&a, &c).abs() < 1e-2);
+    }
+
+    #[test]
+    fn sign_changes_count_crossings_past_the_band() {
+        // sin(pi t) from 0 to 6 s crosses zero at 1, 2, 3, 4, 5 s
+        let v: Vec<f64> = sine(3, 400, 0.01).iter().map(|p| p.1).collect();
+        assert_eq!(sign_changes(&v, 0.1), 5);
+        // round-off chatter inside the band does not count
+        let chatter: Vec<f64> = (0..100)
+            .map(|k| if k % 2 == 0 { 1e-9 } else { -1e-9 })
+            .collect();
+        assert_eq!(sign_changes(&chatter, 1e-6), 0);
+        assert_eq!(sign_changes(&chatter, 0.0), 99);
+    }
 }

@@ -76,17 +76,45 @@ pub struct ShapesSpec {
     pub ground_mm: f64,
 }
 
-/// A strip of robot frames from one run, at the given times.
+/// A strip of robot frames at the given times, each from one of the study's runs
+/// (the phases of one run, or one frame from each of several runs).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct StripSpec {
     /// File stem.
     pub name: String,
     /// Figure title.
     pub title: String,
+    /// The frames, in order.
+    pub frames: Vec<StripFrame>,
+}
+
+/// One frame of a strip.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StripFrame {
     /// Index into the study's runs.
     pub run: usize,
-    /// (time in s, caption) of each frame.
-    pub frames: Vec<(f64, String)>,
+    /// Time, s (the sample nearest to it is drawn).
+    pub t_s: f64,
+    /// Caption (the CLI puts the sample's time before it).
+    pub caption: String,
+}
+
+impl StripSpec {
+    /// A strip of frames of run `run` at the given (time s, caption).
+    pub fn of_run(name: &str, title: String, run: usize, frames: &[(f64, String)]) -> StripSpec {
+        StripSpec {
+            name: name.to_string(),
+            title,
+            frames: frames
+                .iter()
+                .map(|(t_s, caption)| StripFrame {
+                    run,
+                    t_s: *t_s,
+                    caption: caption.clone(),
+                })
+                .collect(),
+        }
+    }
 }
 
 /// A table written as CSV.

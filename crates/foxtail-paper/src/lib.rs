@@ -23,7 +23,7 @@ use std::path::Path;
 pub use check::{Check, Verdict};
 pub use config::{StudyConfig, StudyKind};
 pub use error::PaperError;
-pub use figure::{FigureSpec, LineSpec, PanelSpec, ShapesSpec, StripSpec, Table};
+pub use figure::{FigureSpec, LineSpec, PanelSpec, ShapesSpec, StripFrame, StripSpec, Table};
 
 use foxtail_dynamics::scenario::{Built, Scenario};
 use foxtail_dynamics::sim::Run;
