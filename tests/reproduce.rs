@@ -1,6 +1,7 @@
 //! `foxtail reproduce --only` on a quick subset of the paper's studies (the statics of
 //! figures 6, 8, 9, 11 and the landmarks table; the 13.9 mm drag of figure 14; the
-//! horizontal tap of figure 21) regenerates the committed numbers in
+//! horizontal tap of figure 21; the phase-difference robot of figures 30 and 31, with
+//! its friction grouped by bristle index) regenerates the committed numbers in
 //! `results/paper/*/result.json`: every check's value and verdict, and every key
 //! number, within a tolerance the runs' determinism supports (the statics are
 //! exact to round-off; the dynamics are deterministic, and their tolerance studies
@@ -12,7 +13,7 @@ use std::process::{Command, Output};
 
 use serde_json::Value;
 
-const QUICK: &str = "fig06,fig08,fig09,fig11,fig14,fig21,landmarks";
+const QUICK: &str = "fig06,fig08,fig09,fig11,fig14,fig21,fig30,landmarks";
 
 fn foxtail(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_foxtail"))
@@ -78,7 +79,7 @@ fn a_quick_subset_regenerates_the_committed_numbers() {
         let fresh = read(&dir.join(id).join("result.json"));
         let committed = read(&root.join("results/paper").join(id).join("result.json"));
         assert_eq!(fresh["verdict"], committed["verdict"], "{id}: verdict");
-        let rel = if id.starts_with("fig1") || id.starts_with("fig2") {
+        let rel = if ["fig1", "fig2", "fig3"].iter().any(|p| id.starts_with(p)) {
             1e-6
         } else {
             1e-9
