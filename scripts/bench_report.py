@@ -212,7 +212,8 @@ def main():
         for pkg, bench, flt, opts in SETS:
             if a.bench and bench != a.bench:
                 continue
-            cmd = ["cargo", "bench", "--profile", a.profile, "-p", pkg, "--bench", bench,
+            profile = [] if a.profile == "bench" else ["--profile", a.profile]
+            cmd = ["cargo", "bench", *profile, "-p", pkg, "--bench", bench,
                    "--", *opts, a.filter or flt]
             commands.append(" ".join(cmd))
             print("bench_report:", " ".join(cmd), file=sys.stderr, flush=True)
