@@ -124,6 +124,16 @@ pub struct Bristle {
     pub offset: usize,
 }
 
+/// Coordinates, rates and segment poses of one state, kept between calls of
+/// [`Model::contact_points`].
+#[derive(Debug, Clone, Default)]
+pub struct KinematicsBuffers {
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    qdd: Vec<f64>,
+    poses: Vec<Pose>,
+}
+
 impl Bristle {
     /// Where the bristle is attached and how that point moves, (m, m/s), on its
     /// segment at pose `p`.
@@ -1485,8 +1495,18 @@ impl Model {
 
     /// Every contact point's penetration, its rate and its slip velocity at (t, y),
     /// into `out` (resized to [`Model::n_contact_points`]), with the law it touches by.
-    pub fn contact_points(&self, t: f64, y: &[f64], out: &mut Vec<ContactPoint>) {
-        let (q, qd, poses) = self.kinematics(t, y);
+    /// `buf` holds the coordinates and poses between calls (the integrator asks at
+    /// every accepted step and through every event search: no allocation there).
+    pub fn contact_points(
+        &self,
+        t: f64,
+        y: &[f64],
+        buf: &mut KinematicsBuffers,
+        out: &mut Vec<ContactPoint>,
+    ) {
+        self.expand(t, y, &mut buf.q, &mut buf.qd, &mut buf.qdd);
+        self.segment_poses(&buf.q, &buf.qd, &mut buf.poses);
+        let (q, qd, poses) = (&buf.q, &buf.qd, &buf.poses);
         let (lower, upper) = self.walls(t);
         out.clear();
         out.resize(self.n_contact_points(), ContactPoint::default());

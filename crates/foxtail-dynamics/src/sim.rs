@@ -14,7 +14,7 @@ use crate::iteration::BlockIteration;
 use crate::jacobian::StructuredJacobian;
 use foxtail_model::{ContactMode, FrictionMode, KinkBand, NormalMode};
 
-use crate::model::{ContactPoint, Model, TipForces, Workspace};
+use crate::model::{ContactPoint, KinematicsBuffers, Model, TipForces, Workspace};
 use crate::radau::{integrate, Control, IntegrationStats, OdeSystem, RadauSettings};
 use crate::scenario::{SimulationConfig, SteadySlideStop, MAX_SAMPLES};
 use crate::DynamicsError;
@@ -54,6 +54,7 @@ pub struct RobotOde<'a> {
     /// corner of sat.
     last_switch: Vec<Option<(f64, FrictionMode, FrictionMode)>>,
     points: Vec<ContactPoint>,
+    kin: KinematicsBuffers,
     /// The bristle tips' changes of state at the located events, in time order.
     pub tip_events: Vec<TipEvent>,
     /// Each bristle tip's state when the modes were first chosen.
@@ -133,6 +134,7 @@ impl<'a> RobotOde<'a> {
             modes: Vec::new(),
             last_switch: Vec::new(),
             points: Vec::new(),
+            kin: KinematicsBuffers::default(),
             tip_events: Vec::new(),
             initial_tip_states: Vec::new(),
             tip_points: model
@@ -273,7 +275,8 @@ impl OdeSystem for RobotOde<'_> {
     }
 
     fn lock_modes(&mut self, t: f64, y: &[f64]) {
-        self.model.contact_points(t, y, &mut self.points);
+        self.model
+            .contact_points(t, y, &mut self.kin, &mut self.points);
         let mut new: Vec<ContactMode> = self.points.iter().map(|p| p.classify()).collect();
         if self.modes.len() == new.len() {
             self.catch_corner_riders(t, &mut new);
@@ -306,7 +309,8 @@ impl OdeSystem for RobotOde<'_> {
     }
 
     fn switching(&mut self, t: f64, y: &[f64], g: &mut [f64]) {
-        self.model.contact_points(t, y, &mut self.points);
+        self.model
+            .contact_points(t, y, &mut self.kin, &mut self.points);
         let per = foxtail_model::contact::SWITCHING_PER_POINT;
         for (i, (p, m)) in self.points.iter().zip(&self.modes).enumerate() {
             g[per * i..per * (i + 1)].copy_from_slice(&p.switching(*m, self.kink_band));
