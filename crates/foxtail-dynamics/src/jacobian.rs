@@ -54,9 +54,10 @@ fn increment(y: f64) -> f64 {
 impl StructuredJacobian {
     /// Hold the integrator's contact modes in the perturbed evaluations (empty: the
     /// contact law itself), as the right-hand side does.
-    pub fn set_modes(&mut self, modes: &[foxtail_model::ContactMode]) {
+    pub fn set_modes(&mut self, modes: &[foxtail_model::ContactMode], corner_band: f64) {
         self.pert.modes.clear();
         self.pert.modes.extend_from_slice(modes);
+        self.pert.corner_band = corner_band;
     }
 
     /// Fill rows `nf..2 nf` of the row-major `2 nf x 2 nf` Jacobian `jac` of the state

@@ -285,6 +285,10 @@ pub struct Workspace {
     /// [`Model::contact_points`] order; empty: every contact follows eq. 1 and 2
     /// directly.
     pub modes: Vec<ContactMode>,
+    /// Width (units of gamma) over which a [`foxtail_model::FrictionMode::Corner`]
+    /// point's kink of sat is rounded ([`ContactLaw::forces_in_mode_banded`]; the
+    /// integrator's [`KinkBand::corner`]).
+    pub corner_band: f64,
 }
 
 /// Cholesky factors L (lower triangle, row-major) of `L` matrices of the same size,
@@ -414,10 +418,11 @@ fn wall_contact(
     pos: [f64; 2],
     vel: [f64; 2],
     mode: Option<ContactMode>,
+    corner_band: f64,
 ) -> (f64, f64) {
     let (d, d_rate) = penetration(side, wall, pos, vel);
     match mode {
-        Some(mode) => law.forces_in_mode(mode, d, d_rate, vel[0]),
+        Some(mode) => law.forces_in_mode_banded(mode, d, d_rate, vel[0], corner_band),
         None => {
             let normal = law.normal_force_n(d, d_rate);
             (normal, law.friction_force_n(normal, vel[0]))
@@ -434,6 +439,7 @@ fn wall_force(
     lower: ProfileValue,
     upper: Option<ProfileValue>,
     modes: &[ContactMode],
+    corner_band: f64,
 ) -> [f64; 2] {
     let mut f = [0.0, 0.0];
     for (w, (side, wall)) in [(Side::Lower, Some(lower)), (Side::Upper, upper)]
@@ -442,7 +448,7 @@ fn wall_force(
     {
         if let Some(wall) = wall {
             let mode = modes.get(w).copied();
-            let (normal, friction) = wall_contact(law, side, wall, pos, vel, mode);
+            let (normal, friction) = wall_contact(law, side, wall, pos, vel, mode, corner_band);
             f = [f[0] + friction, f[1] + side.sign() * normal];
         }
     }
@@ -760,7 +766,7 @@ impl Model {
                         p.vel[0] + p.psi_dot * perp[0],
                         p.vel[1] + p.psi_dot * perp[1],
                     ];
-                    let fe = wall_force(law, pos, vel, lower, upper, modes);
+                    let fe = wall_force(law, pos, vel, lower, upper, modes, ws.corner_band);
                     if fe == [0.0, 0.0] {
                         continue;
                     }
@@ -928,8 +934,9 @@ impl Model {
                 };
                 if let Some(wall) = wall {
                     let mode = |i: usize| ws.modes.get(point + i).copied();
+                    let band = ws.corner_band;
                     let (normal, friction) =
-                        wall_contact(&br.contact, br.side, wall, tip, vtip, mode(n - 1));
+                        wall_contact(&br.contact, br.side, wall, tip, vtip, mode(n - 1), band);
                     fe = [friction, side * normal];
                     tipf.normal_force_n = normal;
                     tipf.friction_force_n = friction;
@@ -944,6 +951,7 @@ impl Model {
                                 ws.ends[i],
                                 ws.vends[i],
                                 mode(i),
+                                band,
                             );
                             ws.fends[i] = [fj, side * nj];
                         }

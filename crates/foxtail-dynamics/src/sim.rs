@@ -66,7 +66,8 @@ pub struct RobotOde<'a> {
 /// A contact point whose friction switch (stick to slip or back) reverses within this
 /// time of the previous one, s, is riding a corner of eq. 2's sat (loaded at the
 /// friction limit, creeping at |v| = gamma, with a ripple far faster than any motion
-/// the outputs resolve): it is put on eq. 2 itself, kink and all, until its slip speed
+/// the outputs resolve): it is put on eq. 2 across the corner (its kink rounded over the
+/// kink band, [`foxtail_model::ContactLaw::forces_in_mode_banded`]) until its slip speed
 /// leaves the corner ([`FrictionMode::Corner`]), instead of restarting the integrator
 /// at every ripple. The gaits' genuine stick and slip phases last milliseconds.
 pub const CORNER_CHATTER_S: f64 = 1e-5;
@@ -149,7 +150,8 @@ impl<'a> RobotOde<'a> {
     }
 
     /// Put a pressing point whose friction switch reverses within
-    /// [`CORNER_CHATTER_S`] of the last one on eq. 2 itself ([`FrictionMode::Corner`])
+    /// [`CORNER_CHATTER_S`] of the last one on eq. 2 across the corner
+    /// ([`FrictionMode::Corner`])
     /// until its slip speed is clear of the corner, and keep points already there.
     fn catch_corner_riders(&mut self, t: f64, new: &mut [ContactMode]) {
         for (i, m) in new.iter_mut().enumerate() {
@@ -302,7 +304,8 @@ impl OdeSystem for RobotOde<'_> {
             }
         }
         self.ws.modes.clone_from(&new);
-        self.sj.set_modes(&new);
+        self.ws.corner_band = self.kink_band.corner;
+        self.sj.set_modes(&new, self.ws.corner_band);
         self.modes = new;
         // the cached right-hand side was on the old piece
         self.last_t = f64::NAN;

@@ -212,9 +212,11 @@ pub enum FrictionMode {
     /// The corners are rounded ([`ContactLaw::corner_rounding`] > 0): one C1 piece, no
     /// friction switching.
     Rounded,
-    /// Riding a corner: eq. 2 itself, sat with its kink, for a point whose slip speed
-    /// hovers at |v| = gamma (a tip loaded at the friction limit creeps there and its
-    /// ripple would cross the corner many times a microsecond). Never chosen by
+    /// Riding a corner: eq. 2 across its kink, for a point whose slip speed hovers at
+    /// |v| = gamma (a tip loaded at the friction limit creeps there and its ripple
+    /// would cross the corner many times a microsecond); the kink is rounded over the
+    /// integrator's kink band ([`ContactLaw::forces_in_mode_banded`]), which departs
+    /// from eq. 2 by a quarter of what the band already allows. Never chosen by
     /// [`ContactLaw::classify`]; the integrator's caller sets it on a point that
     /// chatters, and the point leaves it once |v| is `CORNER_ZONE` away from gamma.
     Corner,
@@ -284,6 +286,26 @@ impl ContactLaw {
         d_rate_m_s: f64,
         v_m_s: f64,
     ) -> (f64, f64) {
+        self.forces_in_mode_banded(mode, d_m, d_rate_m_s, v_m_s, 0.0)
+    }
+
+    /// [`Self::forces_in_mode`] with a [`FrictionMode::Corner`] point's kink of sat
+    /// rounded over `corner_band` (units of gamma; [`KinkBand::corner`]): within the
+    /// band the law is resolved only to the band anyway (a held stick or slip piece may
+    /// run past the corner by as much, differing from eq. 2 by up to `corner_band`
+    /// mu_k N), and the rounding departs from eq. 2 by at most a quarter of that. A
+    /// stiff stick damper meeting an exact kink inside a step is where the integrator's
+    /// steps underflowed (the robust vertical-force design at a tenth of gamma). Zero
+    /// gives eq. 2 with its kink.
+    #[inline]
+    pub fn forces_in_mode_banded(
+        &self,
+        mode: ContactMode,
+        d_m: f64,
+        d_rate_m_s: f64,
+        v_m_s: f64,
+        corner_band: f64,
+    ) -> (f64, f64) {
         if mode.normal != NormalMode::Pressing {
             return (0.0, 0.0);
         }
@@ -294,7 +316,7 @@ impl ContactLaw {
             FrictionMode::SlipForward => 1.0,
             FrictionMode::SlipBackward => -1.0,
             FrictionMode::Rounded => rounded_saturate(s, self.corner_rounding).0,
-            FrictionMode::Corner => rounded_saturate(s, self.corner_rounding).0,
+            FrictionMode::Corner => rounded_saturate(s, self.corner_rounding.max(corner_band)).0,
         };
         (normal, -self.mu_k * normal * sat)
     }
