@@ -3,7 +3,6 @@
 //! The CLI only parses, runs and writes: the physics lives in `foxtail-model` and
 //! `foxtail-statics`.
 
-mod config;
 mod dynamics_cmd;
 mod optimize_cmd;
 mod output;

@@ -4,20 +4,21 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use foxtail_model::config::BristleSetupConfig;
-use foxtail_model::BristleSetup;
+use foxtail_statics::output::{
+    check_sweep_value, equilibrium_study, height_spec as option_height_spec, map_json, sweep_json,
+    HeightOptionNames,
+};
 use foxtail_statics::path::PathPoint;
 use foxtail_statics::sweep::{
     force_ratio_map, linspace, sweep_1d, HeightSpec, MapReport, SweepParam, SweepReport,
 };
 use foxtail_statics::{
-    equilibrium_report, reference_height_m, Equilibrium, Ground, NewtonWorkspace, SlidePath,
-    StaticsError, StaticsSettings,
+    load_config, ConfigError, ConfigSource, Equilibrium, Ground, LoadedConfig, StaticsError,
 };
 use indicatif::{ProgressBar, ProgressStyle};
 use plotters::style::RGBColor;
-use serde_json::{json, Value};
+use serde_json::json;
 
-use crate::config::{load, Loaded};
 use crate::output::{csv_opt, write_atomic, write_figure, write_json};
 use crate::plot::{self, Series};
 use crate::{CommonArgs, HeightArgs, UsageError};
@@ -32,14 +33,23 @@ type Quantity = fn(&PathPoint) -> f64;
 
 /// Statics errors that come from the input are usage errors (exit 2).
 fn classify(e: StaticsError) -> anyhow::Error {
-    match e {
-        StaticsError::NotConverged { .. } | StaticsError::QpFailed { .. } => anyhow::Error::new(e),
-        other => UsageError(other.to_string()).into(),
+    if e.is_bad_input() {
+        UsageError(e.to_string()).into()
+    } else {
+        anyhow::Error::new(e)
     }
 }
 
-fn load_common(common: &CommonArgs) -> anyhow::Result<Loaded> {
-    let mut loaded = load(common.config.as_deref(), &common.sets)?;
+fn load_common(common: &CommonArgs) -> anyhow::Result<LoadedConfig> {
+    let source = match common.config.as_deref() {
+        Some(p) => ConfigSource::Path(p),
+        None => ConfigSource::Table1,
+    };
+    let mut loaded = load_config(source, &common.sets).map_err(|e| match e {
+        // a file that cannot be read is not a usage error (exit 1)
+        ConfigError::Read { .. } => anyhow::Error::new(e),
+        other => UsageError(other.to_string()).into(),
+    })?;
     match common.ground.as_deref() {
         None => {}
         Some("penalty") => loaded.ground = Ground::Penalty,
@@ -50,22 +60,12 @@ fn load_common(common: &CommonArgs) -> anyhow::Result<Loaded> {
 }
 
 fn height_spec(h: &HeightArgs) -> anyhow::Result<HeightSpec> {
-    if let Some(hm) = h.height_mm {
-        if !hm.is_finite() || hm <= 0.0 {
-            return Err(
-                UsageError(format!("--height-mm {hm}: must be a positive height in mm")).into(),
-            );
-        }
-        return Ok(HeightSpec::FixedMm(hm));
-    }
-    let fy = h.fy_n.unwrap_or(-0.001);
-    if fy >= 0.0 || !fy.is_finite() {
-        return Err(UsageError(format!(
-            "--fy-n {fy}: the vertical force must be negative (pressing down), e.g. --fy-n -0.001"
-        ))
-        .into());
-    }
-    Ok(HeightSpec::ReferenceForceN(-fy))
+    let names = HeightOptionNames {
+        height_mm: "--height-mm",
+        fy_n: "--fy-n",
+        fy_example: "--fy-n -0.001",
+    };
+    option_height_spec(h.height_mm, h.fy_n, names).map_err(|e| UsageError(e.to_string()).into())
 }
 
 fn progress(len: u64, what: &str) -> ProgressBar {
@@ -81,59 +81,6 @@ fn progress(len: u64, what: &str) -> ProgressBar {
     bar
 }
 
-fn eq_json(e: &Equilibrium) -> Value {
-    json!({
-        "case": e.case,
-        "branch": e.branch,
-        "normal_force_n": e.normal_force_n,
-        "friction_force_n": e.friction_force_n,
-        "tip_x_mm": e.tip_x_m * 1e3,
-        "tip_y_mm": e.tip_y_m * 1e3,
-        "energy_j": e.energy_j,
-        "stable": e.stability.stable,
-        "stability_criterion": e.stability.criterion,
-        "min_eigenvalue_scaled": e.stability.min_eigenvalue_scaled,
-        "angles_rad": e.angles_rad,
-    })
-}
-
-fn path_json(p: &SlidePath) -> Value {
-    let mut v = match &p.equilibrium {
-        Some(e) => eq_json(e),
-        None => json!({}),
-    };
-    let obj = v.as_object_mut().expect("object");
-    obj.insert("status".into(), json!(p.status));
-    obj.insert("normal_force_n".into(), json!(p.normal_force_n()));
-    obj.insert("branch".into(), json!(p.branch()));
-    obj.insert("travel_to_slip_mm".into(), json!(p.travel_to_slip_m * 1e3));
-    obj.insert(
-        "snaps".into(),
-        json!(p
-            .snaps
-            .iter()
-            .map(|s| json!({"travel_mm": s.travel_m * 1e3, "from_branch": s.from_branch, "to_branch": s.to_branch, "energy_released_j": s.energy_released_j}))
-            .collect::<Vec<_>>()),
-    );
-    obj.insert("continuation_steps".into(), json!(p.steps));
-    v
-}
-
-fn resolve_height_m(
-    setup: &BristleSetup,
-    ground: Ground,
-    spec: HeightSpec,
-    settings: &StaticsSettings,
-    ws: &mut NewtonWorkspace,
-) -> anyhow::Result<f64> {
-    match spec {
-        HeightSpec::FixedMm(h) => Ok(h * 1e-3),
-        HeightSpec::ReferenceForceN(f) => {
-            reference_height_m(setup, ground, f, settings, ws).map_err(classify)
-        }
-    }
-}
-
 /// `foxtail equilibrium`.
 pub fn equilibrium(
     common: &CommonArgs,
@@ -142,28 +89,11 @@ pub fn equilibrium(
     out: Option<&Path>,
 ) -> anyhow::Result<()> {
     let loaded = load_common(common)?;
-    let setup = loaded
-        .setup
-        .resolve()
-        .map_err(|e| UsageError(e.to_string()))?;
     let spec = height_spec(height)?;
-    let mut ws = NewtonWorkspace::default();
-    let h = resolve_height_m(&setup, loaded.ground, spec, &loaded.settings, &mut ws)?;
-    let rep = equilibrium_report(&setup, loaded.ground, h, &loaded.settings, &mut ws)
-        .map_err(classify)?;
+    let study = equilibrium_study(&loaded, spec).map_err(classify)?;
+    let value = study.to_json(&loaded);
+    let (setup, h, rep) = (&study.setup, study.height_m, &study.report);
     let fr = &rep.force_ratio;
-    let value = json!({
-        "height_mm": h * 1e3,
-        "height_rule": spec,
-        "n_links": setup.linkage.n_links,
-        "ground": loaded.ground,
-        "neutral": eq_json(&fr.neutral),
-        "forward": path_json(&fr.forward),
-        "backward": path_json(&fr.backward),
-        "force_ratio": fr.force_ratio,
-        "branches": rep.branches.iter().map(eq_json).collect::<Vec<_>>(),
-        "config": loaded.setup,
-    });
     if let Some(dir) = out {
         write_json(&dir.join("equilibrium.json"), &value)?;
         let mut shapes = Vec::new();
@@ -382,29 +312,7 @@ fn validate_range(
         return Err(UsageError(format!("{flag}: the range must be finite numbers")).into());
     }
     for v in [a, b] {
-        if param == SweepParam::HeightMm {
-            let s = base.resolve().map_err(|e| UsageError(e.to_string()))?;
-            let reach = s.reach_height_m() * 1e3;
-            if v > reach {
-                return Err(UsageError(format!(
-                    "{flag}: height_mm {v} is above the bristle's reach ({reach} mm = ground + bristle length)"
-                ))
-                .into());
-            }
-            if v <= s.ground_height_m * 1e3 {
-                return Err(
-                    UsageError(format!("{flag}: height_mm {v} must be above the ground")).into(),
-                );
-            }
-            continue;
-        }
-        if param == SweepParam::NLinks && (v < 1.0 || v.fract() != 0.0) {
-            return Err(UsageError(format!("{flag}: n_links {v} must be an integer >= 1")).into());
-        }
-        let mut c = base.clone();
-        param.apply(&mut c, v);
-        c.resolve()
-            .map_err(|e| UsageError(format!("{flag}: {} = {v}: {e}", param.name())))?;
+        check_sweep_value(base, param, v).map_err(|e| UsageError(format!("{flag}: {e}")))?;
     }
     if let Some((i, v)) = param.first_non_integer(&linspace(a, b, steps)) {
         let (below, above) = integer_step_counts(a, b, steps);
@@ -484,14 +392,7 @@ pub fn fr_sweep(
         &|| bar.inc(1),
     );
     bar.finish_and_clear();
-    let value = json!({
-        "param": report.param,
-        "height": report.height,
-        "ground": report.ground,
-        "points": report.points,
-        "critical": report.critical,
-        "config": loaded.setup,
-    });
+    let value = sweep_json(&report, &loaded.setup);
     let write_files = out.is_some() || !json_out;
     if write_files {
         let dir =
@@ -697,19 +598,7 @@ pub fn fr_map(
     bar.finish_and_clear();
     let wall = t0.elapsed().as_secs_f64();
     let failed = map.points.iter().filter(|p| !p.converged).count();
-    let value = json!({
-        "x_param": map.x_param,
-        "y_param": map.y_param,
-        "xs": map.xs,
-        "ys": map.ys,
-        "height": map.height,
-        "ground": map.ground,
-        "force_ratio": map.force_ratios(),
-        "points": map.points,
-        "unconverged_points": failed,
-        "wall_time_s": wall,
-        "config": loaded.setup,
-    });
+    let value = map_json(&map, &loaded.setup, Some(wall));
     write_json(&out.join("map.json"), &value)?;
     let mut csv = format!(
         "{},{},height_mm,normal_force_forward_n,normal_force_backward_n,force_ratio,backward_branch,converged\n",

@@ -7,10 +7,10 @@
 //! pure-Python layer (`python/foxtail/__init__.py`) shapes them for users.
 //!
 //! Every computation runs with the GIL released ([`Python::detach`]). Long runs
-//! (`simulate`, `optimize`) poll Python's signal handlers a few times a second and
-//! stop at their next sample when one raises (Ctrl-C's `KeyboardInterrupt`), through
-//! the dynamics crate's per-thread stop flag. A Rust panic is caught and raised as
-//! `RuntimeError`.
+//! poll Python's signal handlers a few times a second and stop when one raises
+//! (Ctrl-C's `KeyboardInterrupt`): `simulate` and `optimize` at their next sample,
+//! through the dynamics crate's per-thread stop flag; the statics studies at their
+//! next point (`interrupt.rs`). A Rust panic is caught and raised as `RuntimeError`.
 
 use std::any::Any;
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -19,7 +19,6 @@ use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 
-mod config;
 mod dynamics;
 mod interrupt;
 mod optimize;

@@ -5,20 +5,20 @@ use std::path::Path;
 
 use foxtail_model::config::BristleSetupConfig;
 use foxtail_model::TABLE1_JSON;
+use foxtail_statics::output::{
+    check_sweep_value, equilibrium_study, height_spec, map_json, sweep_json, HeightOptionNames,
+};
 use foxtail_statics::sweep::{
     force_ratio_map, linspace as crate_linspace, sweep_1d, HeightSpec, SweepParam, SweepPoint,
 };
-use foxtail_statics::{
-    equilibrium_report, reference_height_m, Equilibrium, Ground, NewtonWorkspace, SlidePath,
-    StaticsError,
-};
+use foxtail_statics::{load_config, ConfigSource, Ground, LoadedConfig, StaticsError};
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use serde_json::{json, Value};
+use serde_json::json;
 
-use crate::config::{load, Loaded, Source};
-use crate::{detached, Failure};
+use crate::interrupt::interruptible_statics;
+use crate::Failure;
 
 /// The bundled Table 1 config, as JSON text.
 #[pyfunction]
@@ -41,11 +41,10 @@ pub fn linspace<'py>(py: Python<'py>, a: f64, b: f64, k: usize) -> Bound<'py, Py
 /// Statics errors that come from the input are bad input; a solver that did not
 /// converge is a solver failure (the CLI's `classify`).
 fn classify(e: StaticsError) -> Failure {
-    match e {
-        StaticsError::NotConverged { .. } | StaticsError::QpFailed { .. } => {
-            Failure::Solver(e.to_string())
-        }
-        other => Failure::BadInput(other.to_string()),
+    if e.is_bad_input() {
+        Failure::BadInput(e.to_string())
+    } else {
+        Failure::Solver(e.to_string())
     }
 }
 
@@ -60,16 +59,17 @@ pub struct Common {
 }
 
 impl Common {
-    fn load(&self) -> Result<Loaded, Failure> {
+    fn load(&self) -> Result<LoadedConfig, Failure> {
         let source = match (&self.config_path, &self.config_json) {
-            (Some(p), _) => Source::Path(Path::new(p)),
-            (None, Some(t)) => Source::Text {
+            (Some(p), _) => ConfigSource::Path(Path::new(p)),
+            (None, Some(t)) => ConfigSource::Text {
                 text: t,
                 name: "<dict>",
             },
-            (None, None) => Source::Table1,
+            (None, None) => ConfigSource::Table1,
         };
-        let mut loaded = load(source, &self.sets)?;
+        let mut loaded =
+            load_config(source, &self.sets).map_err(|e| Failure::BadInput(e.to_string()))?;
         match self.ground.as_deref() {
             None => {}
             Some("penalty") => loaded.ground = Ground::Penalty,
@@ -85,61 +85,13 @@ impl Common {
 
     /// The CLI's `height_spec`.
     fn height_spec(&self) -> Result<HeightSpec, Failure> {
-        if let Some(hm) = self.height_mm {
-            if !hm.is_finite() || hm <= 0.0 {
-                return Err(Failure::BadInput(format!(
-                    "height_mm {hm}: must be a positive height in mm"
-                )));
-            }
-            return Ok(HeightSpec::FixedMm(hm));
-        }
-        let fy = self.fy_n.unwrap_or(-0.001);
-        if fy >= 0.0 || !fy.is_finite() {
-            return Err(Failure::BadInput(format!(
-                "fy_n {fy}: the vertical force must be negative (pressing down), e.g. fy_n=-0.001"
-            )));
-        }
-        Ok(HeightSpec::ReferenceForceN(-fy))
+        let names = HeightOptionNames {
+            height_mm: "height_mm",
+            fy_n: "fy_n",
+            fy_example: "fy_n=-0.001",
+        };
+        height_spec(self.height_mm, self.fy_n, names).map_err(|e| Failure::BadInput(e.to_string()))
     }
-}
-
-fn eq_json(e: &Equilibrium) -> Value {
-    json!({
-        "case": e.case,
-        "branch": e.branch,
-        "normal_force_n": e.normal_force_n,
-        "friction_force_n": e.friction_force_n,
-        "tip_x_mm": e.tip_x_m * 1e3,
-        "tip_y_mm": e.tip_y_m * 1e3,
-        "energy_j": e.energy_j,
-        "stable": e.stability.stable,
-        "stability_criterion": e.stability.criterion,
-        "min_eigenvalue_scaled": e.stability.min_eigenvalue_scaled,
-        "angles_rad": e.angles_rad,
-    })
-}
-
-fn path_json(p: &SlidePath) -> Value {
-    let mut v = match &p.equilibrium {
-        Some(e) => eq_json(e),
-        None => json!({}),
-    };
-    if let Some(obj) = v.as_object_mut() {
-        obj.insert("status".into(), json!(p.status));
-        obj.insert("normal_force_n".into(), json!(p.normal_force_n()));
-        obj.insert("branch".into(), json!(p.branch()));
-        obj.insert("travel_to_slip_mm".into(), json!(p.travel_to_slip_m * 1e3));
-        obj.insert(
-            "snaps".into(),
-            json!(p
-                .snaps
-                .iter()
-                .map(|s| json!({"travel_mm": s.travel_m * 1e3, "from_branch": s.from_branch, "to_branch": s.to_branch, "energy_released_j": s.energy_released_j}))
-                .collect::<Vec<_>>()),
-        );
-        obj.insert("continuation_steps".into(), json!(p.steps));
-    }
-    v
 }
 
 /// `foxtail equilibrium --json`: the JSON text it prints.
@@ -162,37 +114,11 @@ pub fn equilibrium(
         height_mm,
         fy_n,
     };
-    detached(py, move || {
+    interruptible_statics(py, move |_on_point| {
         let loaded = common.load()?;
-        let setup = loaded
-            .setup
-            .resolve()
-            .map_err(|e| Failure::BadInput(e.to_string()))?;
         let spec = common.height_spec()?;
-        let mut ws = NewtonWorkspace::default();
-        let h = match spec {
-            HeightSpec::FixedMm(h) => h * 1e-3,
-            HeightSpec::ReferenceForceN(f) => {
-                reference_height_m(&setup, loaded.ground, f, &loaded.settings, &mut ws)
-                    .map_err(classify)?
-            }
-        };
-        let rep = equilibrium_report(&setup, loaded.ground, h, &loaded.settings, &mut ws)
-            .map_err(classify)?;
-        let fr = &rep.force_ratio;
-        let value = json!({
-            "height_mm": h * 1e3,
-            "height_rule": spec,
-            "n_links": setup.linkage.n_links,
-            "ground": loaded.ground,
-            "neutral": eq_json(&fr.neutral),
-            "forward": path_json(&fr.forward),
-            "backward": path_json(&fr.backward),
-            "force_ratio": fr.force_ratio,
-            "branches": rep.branches.iter().map(eq_json).collect::<Vec<_>>(),
-            "config": loaded.setup,
-        });
-        Ok(value.to_string())
+        let study = equilibrium_study(&loaded, spec).map_err(classify)?;
+        Ok(study.to_json(&loaded).to_string())
     })
 }
 
@@ -225,28 +151,7 @@ fn validate_values(
                 param.name()
             )));
         }
-        if param == SweepParam::HeightMm {
-            let s = base.resolve().map_err(|e| bad(e.to_string()))?;
-            let reach = s.reach_height_m() * 1e3;
-            if v > reach {
-                return Err(bad(format!(
-                    "{what}: height_mm {v} is above the bristle's reach ({reach} mm = ground + bristle length)"
-                )));
-            }
-            if v <= s.ground_height_m * 1e3 {
-                return Err(bad(format!(
-                    "{what}: height_mm {v} must be above the ground"
-                )));
-            }
-            continue;
-        }
-        if param == SweepParam::NLinks && (v < 1.0 || v.fract() != 0.0) {
-            return Err(bad(format!("{what}: n_links {v} must be an integer >= 1")));
-        }
-        let mut c = base.clone();
-        param.apply(&mut c, v);
-        c.resolve()
-            .map_err(|e| bad(format!("{what}: {} = {v}: {e}", param.name())))?;
+        check_sweep_value(base, param, v).map_err(|e| bad(format!("{what}: {e}")))?;
     }
     Ok(())
 }
@@ -331,7 +236,7 @@ pub fn fr_sweep<'py>(
         height_mm,
         fy_n,
     };
-    let (report, text) = detached(py, move || {
+    let (report, text) = interruptible_statics(py, move |on_point| {
         let loaded = common.load()?;
         let param = parse_param(&param)?;
         validate_values(&loaded.setup, param, &values, "values")?;
@@ -343,17 +248,10 @@ pub fn fr_sweep<'py>(
             spec,
             loaded.ground,
             &loaded.settings,
-            &|| {},
+            on_point,
         );
-        let value = json!({
-            "param": report.param,
-            "height": report.height,
-            "ground": report.ground,
-            "points": report.points,
-            "critical": report.critical,
-            "config": loaded.setup,
-        });
-        Ok((report, value.to_string()))
+        let text = sweep_json(&report, &loaded.setup).to_string();
+        Ok((report, text))
     })?;
     let out = PyDict::new(py);
     out.set_item("param", report.param.name())?;
@@ -392,7 +290,7 @@ pub fn fr_map<'py>(
         height_mm,
         fy_n,
     };
-    let (map, text) = detached(py, move || {
+    let (map, text) = interruptible_statics(py, move |on_point| {
         let loaded = common.load()?;
         let axis = |(name, a, b, k): &(String, f64, f64, usize),
                     what: &str|
@@ -426,22 +324,10 @@ pub fn fr_map<'py>(
             loaded.ground,
             &loaded.settings,
             !serial,
-            &|| {},
+            on_point,
         );
-        let failed = map.points.iter().filter(|p| !p.converged).count();
-        let value = json!({
-            "x_param": map.x_param,
-            "y_param": map.y_param,
-            "xs": map.xs,
-            "ys": map.ys,
-            "height": map.height,
-            "ground": map.ground,
-            "force_ratio": map.force_ratios(),
-            "points": map.points,
-            "unconverged_points": failed,
-            "config": loaded.setup,
-        });
-        Ok((map, value.to_string()))
+        let text = map_json(&map, &loaded.setup, None).to_string();
+        Ok((map, text))
     })?;
     let out = PyDict::new(py);
     out.set_item("x_param", map.x_param.name())?;

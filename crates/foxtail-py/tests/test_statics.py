@@ -4,6 +4,10 @@ like --set, ValueError naming the field, and unconverged points marked."""
 
 import json
 import math
+import os
+import signal
+import threading
+import time
 
 import numpy as np
 import pytest
@@ -127,3 +131,27 @@ def test_solver_failure_raises_solver_error_with_the_clis_message():
     assert type(e.value).__module__ == "foxtail"
     cli = run_cli("equilibrium", "--set", "statics.max_newton_iterations=1", check=False)
     assert cli.returncode == 1 and cli.stderr.strip() == f"error: {e.value}"
+
+
+def test_ctrl_c_stops_a_long_fr_map_within_a_second():
+    # 90 x 90 points take minutes; the signal comes after 1 s, mid-map
+    sent = []
+
+    def interrupt():
+        sent.append(time.perf_counter())
+        os.kill(os.getpid(), signal.SIGINT)
+
+    timer = threading.Timer(1.0, interrupt)
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        foxtail.fr_map(x=("theta_ref_deg", 5, 40, 90), y=("mu_k", 0.1, 0.8, 90))
+    stopped = time.perf_counter()
+    timer.join()
+    assert sent, "the map finished before the signal: make it longer"
+    latency = stopped - sent[0]
+    print(f"fr_map raised KeyboardInterrupt {latency:.3f} s after SIGINT")
+    assert latency < 1.0, f"stopped {latency:.2f} s after Ctrl-C"
+    # the map's worker threads have unwound: a new call runs at once, not behind them
+    start = time.perf_counter()
+    foxtail.fr_map(x=("theta_ref_deg", 5, 40, 3), y=("mu_k", 0.1, 0.8, 3))
+    assert time.perf_counter() - start < 5.0

@@ -17,18 +17,24 @@
 //! - [`sweep`]: 1-D studies (paper figures 8 to 11) and 2-D maps, with continuation.
 //! - [`rigid`]: the rigid-ground equilibrium as a sequence of QPs (clarabel), the
 //!   independent cross-check of the penalty model as K_G grows.
+//! - [`config`]: loading a bristle config with `--set` overrides and the `statics`
+//!   solver settings, for the front ends (CLI, Python).
+//! - [`output`]: the front ends' option checks, equilibrium study and JSON.
 
+pub mod config;
 pub mod equilibrium;
 pub mod error;
 pub mod force_ratio;
 pub mod linalg;
 pub mod minimize;
 pub mod newton;
+pub mod output;
 pub mod path;
 pub mod rigid;
 pub mod sweep;
 pub mod system;
 
+pub use config::{load_config, ConfigError, ConfigSource, LoadedConfig};
 pub use equilibrium::{Branch, Equilibrium, Ground, LoadCase, Stability};
 pub use error::StaticsError;
 pub use force_ratio::{
