@@ -9,12 +9,11 @@ use std::sync::Arc;
 use anyhow::Context;
 use foxtail_dynamics::model::Side;
 use foxtail_dynamics::scenario::Scenario;
-use foxtail_optimize::config::OptimizeConfig;
+use foxtail_optimize::design::{evaluation_json, load_design};
 use foxtail_optimize::objective::{Evaluation, Status};
 use foxtail_optimize::print::{self, BristleSpec, PlateSpec, PrintModel};
 use foxtail_optimize::problem::{OptimizeProblem, OptimizeReport, RunOptions};
 use foxtail_optimize::search::SearchHooks;
-use foxtail_optimize::space::BristleValues;
 use foxtail_optimize::OptimizeError;
 use indicatif::{ProgressBar, ProgressStyle};
 use plotters::style::RGBColor;
@@ -484,108 +483,14 @@ pub fn print_model(sc: &Scenario) -> anyhow::Result<PrintModel> {
 pub fn evaluate_cmd(file: &Path, json_out: bool) -> anyhow::Result<()> {
     let text =
         std::fs::read_to_string(file).with_context(|| format!("reading {}", file.display()))?;
-    let v: Value = serde_json::from_str(&text)
-        .map_err(|e| UsageError(format!("{}: invalid JSON: {e}", file.display())))?;
     let dir = file.parent().unwrap_or(Path::new("."));
-    let (problem, values): (OptimizeProblem, BristleValues) = if let Some(design) = v.get("design")
-    {
-        // a recommended.json: the file is the scenario, its design block the config
-        let cfg_v = design.get("optimize_config").cloned().ok_or_else(|| {
-            UsageError(format!(
-                "{}: `design.optimize_config` is missing (not written by foxtail optimize?)",
-                file.display()
-            ))
-        })?;
-        let cfg: OptimizeConfig = serde_json::from_value(cfg_v)
-            .map_err(|e| UsageError(format!("{}: design.optimize_config: {e}", file.display())))?;
-        let sc = foxtail_scenario::load_text(&text, &file.display().to_string(), &[])
-            .map_err(crate::dynamics_cmd::scenario_error)?
-            .scenario;
-        let mut cfg = cfg;
-        cfg.scenario_set.clear(); // already applied in the file
-        let p = OptimizeProblem::new(cfg, &file.display().to_string(), file, Some(sc.clone()))
-            .map_err(opt_error)?;
-        let values = BristleValues {
-            length_mm: sc.bristles.iter().map(|b| b.length_mm).collect(),
-            theta_ref_deg: sc.bristles.iter().map(|b| b.theta_ref_deg).collect(),
-        };
-        (p, values)
-    } else {
-        #[derive(serde::Deserialize)]
-        #[serde(deny_unknown_fields)]
-        struct DesignFile {
-            config: String,
-            #[serde(default)]
-            parameters: Option<Vec<f64>>,
-            #[serde(default)]
-            bristles: Option<BristleValues>,
-        }
-        let d: DesignFile = serde_json::from_value(v).map_err(|e| {
-            UsageError(format!(
-                "{}: {e} (a design file is {{\"config\": PATH, \"parameters\": [...]}} or {{\"config\": PATH, \"bristles\": {{\"length_mm\": [...], \"theta_ref_deg\": [...]}}}}, or a recommended.json)",
-                file.display()
-            ))
-        })?;
-        let p = OptimizeProblem::load(&dir.join(&d.config), &[]).map_err(opt_error)?;
-        let values = match (d.parameters, d.bristles) {
-            (Some(x), None) => {
-                if x.len() != p.space.dim() {
-                    return Err(UsageError(format!(
-                        "{}: `parameters` has {} values, the design space has {} ({})",
-                        file.display(),
-                        x.len(),
-                        p.space.dim(),
-                        p.space
-                            .parameters
-                            .iter()
-                            .map(|q| q.name.as_str())
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    ))
-                    .into());
-                }
-                for (q, v) in p.space.parameters.iter().zip(&x) {
-                    if !(*v >= q.min && *v <= q.max) {
-                        return Err(UsageError(format!(
-                            "{}: parameter {} = {v} is outside its bounds [{}, {}]",
-                            file.display(),
-                            q.name,
-                            q.min,
-                            q.max
-                        ))
-                        .into());
-                    }
-                }
-                p.space.bristle_values(p.scenario(), &x)
-            }
-            (None, Some(b)) => {
-                let n = p.scenario().bristles.len();
-                if b.length_mm.len() != n || b.theta_ref_deg.len() != n {
-                    return Err(UsageError(format!(
-                        "{}: `bristles` needs {n} lengths and {n} angles (one per scenario bristle)",
-                        file.display()
-                    ))
-                    .into());
-                }
-                b
-            }
-            _ => {
-                return Err(UsageError(format!(
-                    "{}: give exactly one of `parameters` and `bristles`",
-                    file.display()
-                ))
-                .into())
-            }
-        };
-        (p, values)
-    };
+    let (problem, values) =
+        load_design(&text, &file.display().to_string(), dir).map_err(opt_error)?;
     let e: Evaluation = problem.full.evaluate_values(&values);
     if json_out {
         println!(
             "{}",
-            serde_json::to_string_pretty(
-                &json!({"objective": e.objective, "evaluation": e, "bristles": values})
-            )?
+            serde_json::to_string_pretty(&evaluation_json(&e, &values))?
         );
     } else {
         println!(

@@ -3,6 +3,7 @@
 //! work in, within what can be printed.
 //!
 //! - [`config`]: the optimisation config (`configs/optimize/*.json`), validated at load.
+//! - [`design`]: one design to evaluate (a design file or a `recommended.json`).
 //! - [`space`]: the design space: per-bristle lengths and angles from low-dimensional
 //!   families (uniform, linear, the paper's graded set, piecewise linear, free).
 //! - [`objective`]: a design's steady travel per cycle with the full dynamics, per
@@ -16,6 +17,7 @@
 //! - [`print`](mod@print): the recommended robot as OpenSCAD source and a closed STL.
 
 pub mod config;
+pub mod design;
 mod error;
 pub mod objective;
 pub mod print;

@@ -138,10 +138,23 @@ impl OptimizeProblem {
         let origin = path.display().to_string();
         let text = std::fs::read_to_string(path)
             .map_err(|e| parse_err(&origin, format!("reading: {e}")))?;
+        let dir = path.parent().unwrap_or(Path::new("."));
+        Self::from_text(&text, &origin, dir, sets)
+    }
+
+    /// A config given as JSON text (named `origin` in messages), with `--set`
+    /// overrides; its scenario path is relative to `dir`.
+    pub fn from_text(
+        text: &str,
+        origin: &str,
+        dir: &Path,
+        sets: &[String],
+    ) -> Result<Self, OptimizeError> {
+        let origin = origin.to_string();
         // parsed as written (unknown fields caught, defaults filled in), then
         // overridden in that resolved form, so `--set` reaches every field
         let written: OptimizeConfig =
-            serde_json::from_str(&text).map_err(|e| parse_err(&origin, e.to_string()))?;
+            serde_json::from_str(text).map_err(|e| parse_err(&origin, e.to_string()))?;
         let cfg = if sets.is_empty() {
             written
         } else {
@@ -157,7 +170,6 @@ impl OptimizeProblem {
             })?
         };
         cfg.validate(&origin)?;
-        let dir = path.parent().unwrap_or(Path::new("."));
         let scenario = dir.join(&cfg.scenario);
         Self::new(cfg, &origin, &scenario, None)
     }

@@ -11,26 +11,20 @@
 //! the interrupted iteration, and the output folder is only written on success.
 
 use std::panic::{catch_unwind, resume_unwind, AssertUnwindSafe};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
-use foxtail_model::overrides;
-use foxtail_optimize::config::{Environment, OptimizeConfig};
-use foxtail_optimize::objective::Evaluation;
+use foxtail_optimize::config::Environment;
+use foxtail_optimize::design::{evaluation_json, load_design};
 use foxtail_optimize::problem::{OptimizeProblem, RunOptions};
 use foxtail_optimize::search::SearchHooks;
-use foxtail_optimize::space::BristleValues;
 use foxtail_optimize::OptimizeError;
 use pyo3::prelude::*;
 use serde_json::{json, Value};
 
-use crate::dynamics::scenario_failure;
-use crate::interrupt::{SignalPoll, ThreadStop, POLL_INTERVAL};
+use crate::interrupt::{Interrupted, SignalPoll, ThreadStop, POLL_INTERVAL};
 use crate::{panic_message, Failure};
-
-/// The unwinding payload that ends an interrupted search.
-struct Interrupted;
 
 fn opt_failure(e: OptimizeError) -> Failure {
     if e.is_bad_input() {
@@ -96,30 +90,7 @@ fn load_problem(
     match (config_path, config_json) {
         (Some(p), _) => OptimizeProblem::load(Path::new(p), sets).map_err(opt_failure),
         (None, Some(text)) => {
-            let origin = "<dict>";
-            let parse = |message: String| {
-                Failure::BadInput(
-                    OptimizeError::Parse {
-                        origin: origin.into(),
-                        message,
-                    }
-                    .to_string(),
-                )
-            };
-            let written: OptimizeConfig =
-                serde_json::from_str(text).map_err(|e| parse(e.to_string()))?;
-            let cfg = if sets.is_empty() {
-                written
-            } else {
-                let mut v = serde_json::to_value(&written).map_err(|e| parse(e.to_string()))?;
-                overrides::apply_all(&mut v, sets, &["search", "objective", "design", "recheck"])
-                    .map_err(|e| parse(e.to_string()))?;
-                serde_json::from_value(v)
-                    .map_err(|e| parse(format!("{e} (after --set {})", sets.join(", --set "))))?
-            };
-            cfg.validate(origin).map_err(opt_failure)?;
-            let scenario = PathBuf::from(&cfg.scenario);
-            OptimizeProblem::new(cfg, origin, &scenario, None).map_err(opt_failure)
+            OptimizeProblem::from_text(text, "<dict>", Path::new(""), sets).map_err(opt_failure)
         }
         (None, None) => Err(Failure::BadInput(
             "optimize: give a config (a path or a dict)".into(),
@@ -211,89 +182,9 @@ pub fn optimize(
 /// The CLI's `evaluate_cmd`, from a file or from JSON text (`origin` names it; a
 /// design's `config` path is relative to `dir`).
 fn evaluate_design(text: &str, origin: &str, dir: &Path) -> Result<Value, Failure> {
-    let bad = Failure::BadInput;
-    let v: Value =
-        serde_json::from_str(text).map_err(|e| bad(format!("{origin}: invalid JSON: {e}")))?;
-    let (problem, values): (OptimizeProblem, BristleValues) = if let Some(design) = v.get("design")
-    {
-        let cfg_v = design.get("optimize_config").cloned().ok_or_else(|| {
-            bad(format!(
-                "{origin}: `design.optimize_config` is missing (not written by foxtail optimize?)"
-            ))
-        })?;
-        let mut cfg: OptimizeConfig = serde_json::from_value(cfg_v)
-            .map_err(|e| bad(format!("{origin}: design.optimize_config: {e}")))?;
-        let sc = foxtail_scenario::load_text(text, origin, &[])
-            .map_err(scenario_failure)?
-            .scenario;
-        cfg.scenario_set.clear(); // already applied in the file
-        let p = OptimizeProblem::new(cfg, origin, Path::new(origin), Some(sc.clone()))
-            .map_err(opt_failure)?;
-        let values = BristleValues {
-            length_mm: sc.bristles.iter().map(|b| b.length_mm).collect(),
-            theta_ref_deg: sc.bristles.iter().map(|b| b.theta_ref_deg).collect(),
-        };
-        (p, values)
-    } else {
-        #[derive(serde::Deserialize)]
-        #[serde(deny_unknown_fields)]
-        struct DesignFile {
-            config: String,
-            #[serde(default)]
-            parameters: Option<Vec<f64>>,
-            #[serde(default)]
-            bristles: Option<BristleValues>,
-        }
-        let d: DesignFile = serde_json::from_value(v).map_err(|e| {
-            bad(format!(
-                "{origin}: {e} (a design file is {{\"config\": PATH, \"parameters\": [...]}} or {{\"config\": PATH, \"bristles\": {{\"length_mm\": [...], \"theta_ref_deg\": [...]}}}}, or a recommended.json)"
-            ))
-        })?;
-        let p = OptimizeProblem::load(&dir.join(&d.config), &[]).map_err(opt_failure)?;
-        let values = match (d.parameters, d.bristles) {
-            (Some(x), None) => {
-                if x.len() != p.space.dim() {
-                    return Err(bad(format!(
-                        "{origin}: `parameters` has {} values, the design space has {} ({})",
-                        x.len(),
-                        p.space.dim(),
-                        p.space
-                            .parameters
-                            .iter()
-                            .map(|q| q.name.as_str())
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    )));
-                }
-                for (q, v) in p.space.parameters.iter().zip(&x) {
-                    if !(*v >= q.min && *v <= q.max) {
-                        return Err(bad(format!(
-                            "{origin}: parameter {} = {v} is outside its bounds [{}, {}]",
-                            q.name, q.min, q.max
-                        )));
-                    }
-                }
-                p.space.bristle_values(p.scenario(), &x)
-            }
-            (None, Some(b)) => {
-                let n = p.scenario().bristles.len();
-                if b.length_mm.len() != n || b.theta_ref_deg.len() != n {
-                    return Err(bad(format!(
-                        "{origin}: `bristles` needs {n} lengths and {n} angles (one per scenario bristle)"
-                    )));
-                }
-                b
-            }
-            _ => {
-                return Err(bad(format!(
-                    "{origin}: give exactly one of `parameters` and `bristles`"
-                )))
-            }
-        };
-        (p, values)
-    };
-    let e: Evaluation = problem.full.evaluate_values(&values);
-    Ok(json!({"objective": e.objective, "evaluation": e, "bristles": values}))
+    let (problem, values) = load_design(text, origin, dir).map_err(opt_failure)?;
+    let e = problem.full.evaluate_values(&values);
+    Ok(evaluation_json(&e, &values))
 }
 
 /// `foxtail evaluate DESIGN --json`: the JSON text it prints (also for a design that
