@@ -5,8 +5,6 @@
 
 mod dynamics_cmd;
 mod optimize_cmd;
-mod output;
-mod plot;
 mod reproduce;
 mod statics_cmd;
 
@@ -14,6 +12,8 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
+/// Atomic file writes and the figures (a library crate, shared with the Python package).
+pub(crate) use foxtail_plot::{self as plot, files as output};
 
 /// Bad input: exits with code 2 and one message naming the field.
 #[derive(Debug)]

@@ -15,6 +15,7 @@
 //! - [`animation`]: the animated SVG of a run and the [`animation::Frame`] of
 //!   the robot at one instant that the robot figures draw;
 //! - [`robot`]: robots in their pipes side by side, as SVG;
+//! - [`files`]: atomic writes of files, JSON and figures (temp file + rename);
 //! - [`page`]: the report pages of `foxtail reproduce` (`REPORT.md`, `index.html`,
 //!   the README's generated section).
 //!
@@ -32,6 +33,7 @@
 //! under the family name `"sans-serif"` the first time any function here is called.
 
 pub mod animation;
+pub mod files;
 mod heatmap;
 pub mod page;
 pub mod robot;
@@ -57,7 +59,7 @@ use plotters::prelude::*;
 /// Font family used for every piece of text.
 const FONT: &str = "sans-serif";
 /// Bundled font data, registered with plotters on first use.
-static FONT_BYTES: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
+static FONT_BYTES: &[u8] = include_bytes!("../../../assets/DejaVuSans.ttf");
 /// Outcome of the one-time font registration.
 static FONT_REGISTERED: OnceLock<bool> = OnceLock::new();
 
