@@ -2,16 +2,13 @@
 //! search, the objective and the export geometry live in `foxtail-optimize`; this
 //! module parses, shows progress and writes the files.
 
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use anyhow::Context;
-use foxtail_dynamics::model::Side;
-use foxtail_dynamics::scenario::Scenario;
 use foxtail_optimize::design::{evaluation_json, load_design};
 use foxtail_optimize::objective::{Evaluation, Status};
-use foxtail_optimize::print::{self, BristleSpec, PlateSpec, PrintModel};
+use foxtail_optimize::output::{fmt_obj, recommended, status_name, write_outputs};
 use foxtail_optimize::problem::{OptimizeProblem, OptimizeReport, RunOptions};
 use foxtail_optimize::search::SearchHooks;
 use foxtail_optimize::OptimizeError;
@@ -19,9 +16,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use plotters::style::RGBColor;
 use serde_json::{json, Value};
 
-use crate::output::{write_atomic, write_figure, write_json};
-use crate::plot::animation::{self, Frame};
-use crate::plot::robot::{panels_svg, Panel};
+use crate::output::{write_figure, write_json};
 use crate::plot::{self, series_color, Series};
 use crate::UsageError;
 
@@ -136,7 +131,8 @@ pub fn optimize_cmd(a: &OptimizeArgs) -> anyhow::Result<()> {
     let t0 = std::time::Instant::now();
     let report = problem.run(&opts, &hooks).map_err(opt_error)?;
     bar.finish_and_clear();
-    write_outputs(&problem, &report, a.out)?;
+    let rec = recommended(&problem, &report);
+    write_outputs(&problem, &report, &rec, a.out).map_err(opt_error)?;
     let wall = t0.elapsed().as_secs_f64();
     print_summary(
         &problem,
@@ -146,10 +142,6 @@ pub fn optimize_cmd(a: &OptimizeArgs) -> anyhow::Result<()> {
         a.out,
     );
     Ok(())
-}
-
-fn fmt_obj(v: Option<f64>) -> String {
-    v.map(|x| format!("{x:.4}")).unwrap_or_else(|| "-".into())
 }
 
 fn print_summary(
@@ -204,279 +196,6 @@ fn print_summary(
         );
     }
     eprintln!("  wrote {}/", out.display());
-}
-
-/// Every output of an optimisation run.
-fn write_outputs(problem: &OptimizeProblem, r: &OptimizeReport, dir: &Path) -> anyhow::Result<()> {
-    // What `foxtail simulate recommended.json` will give: the scenario as written.
-    let design_sc = problem.design_scenario(&r.values);
-    let this_file =
-        if problem.config.environments().first().is_some_and(|e| {
-            e.mu_k.is_none() && e.pipe_height_mm.is_none() && e.mass_factor.is_none()
-        }) {
-            r.evaluation.clone()
-        } else {
-            let mut ev = (*problem.full).clone();
-            ev.environments = vec![foxtail_optimize::config::Environment {
-                name: "scenario as written".into(),
-                mu_k: None,
-                pipe_height_mm: None,
-                mass_factor: None,
-            }];
-            ev.evaluate_values(&r.values)
-        };
-    let rec = problem.recommended_scenario(r, &this_file);
-    write_json(&dir.join("recommended.json"), &rec)?;
-
-    let mut csv = String::from("bristle,side,position,x_mm,length_mm,theta_ref_deg,n_links,wall_gap_mm,force_ratio,buckling_margin_mm,note\n");
-    for b in &r.bristles {
-        let _ = writeln!(
-            csv,
-            "{},{},{},{:.4},{:.4},{:.4},{},{:.4},{},{},{}",
-            b.name,
-            b.side,
-            b.position,
-            b.x_mm,
-            b.length_mm,
-            b.theta_ref_deg,
-            b.n_links,
-            b.wall_gap_mm,
-            b.force_ratio.map(|x| format!("{x:.3}")).unwrap_or_default(),
-            b.buckling_margin_mm
-                .map(|x| format!("{x:.4}"))
-                .unwrap_or_default(),
-            b.note.replace(',', ";")
-        );
-    }
-    write_atomic(&dir.join("recommended.csv"), csv.as_bytes())?;
-
-    let names: Vec<String> = problem
-        .space
-        .parameters
-        .iter()
-        .map(|p| p.name.clone())
-        .collect();
-    let mut h = format!(
-        "index,stage,iteration,{},objective,status,reason,evaluator,wall_time_s\n",
-        names.join(",")
-    );
-    for rec in &r.search.history {
-        let p = problem.space.to_physical(&rec.unit);
-        let e = &rec.evaluation;
-        let _ = writeln!(
-            h,
-            "{},{},{},{},{},{},{},{},{:.3}",
-            rec.index,
-            rec.stage,
-            rec.iteration,
-            p.iter()
-                .map(|v| format!("{v:.6}"))
-                .collect::<Vec<_>>()
-                .join(","),
-            e.objective.map(|v| format!("{v:.9}")).unwrap_or_default(),
-            status_name(e.status),
-            e.reason
-                .clone()
-                .unwrap_or_default()
-                .replace([',', '\n'], ";"),
-            e.evaluator,
-            e.wall_time_s
-        );
-    }
-    write_atomic(&dir.join("history.csv"), h.as_bytes())?;
-    write_convergence(r, &dir.join("convergence.svg"))?;
-    write_robot_figure(problem, r, &dir.join("robot.svg"))?;
-    let model = print_model(&design_sc)?;
-    let title = format!("foxtail recommended bristle set ({})", problem.origin);
-    write_atomic(
-        &dir.join("bristles.scad"),
-        model
-            .to_openscad(&title)
-            .map_err(|e| anyhow::anyhow!("{e}"))?
-            .as_bytes(),
-    )?;
-    write_atomic(
-        &dir.join("bristles.stl"),
-        model
-            .to_stl("foxtail_bristles")
-            .map_err(|e| anyhow::anyhow!("{e}"))?
-            .as_bytes(),
-    )?;
-    Ok(())
-}
-
-fn status_name(s: Status) -> &'static str {
-    match s {
-        Status::Ok => "ok",
-        Status::Violation => "violation",
-        Status::Failed => "failed",
-    }
-}
-
-/// Best and every evaluated design's objective against evaluations, with the
-/// baselines as horizontal lines.
-fn write_convergence(r: &OptimizeReport, path: &Path) -> anyhow::Result<()> {
-    let n = r.search.history.len() as f64;
-    let mut each = Vec::new();
-    let mut best = Vec::new();
-    let mut best_so_far = f64::NEG_INFINITY;
-    for rec in &r.search.history {
-        let x = rec.index as f64 + 1.0;
-        if let (Status::Ok, Some(v)) = (rec.evaluation.status, rec.evaluation.objective) {
-            // each design as a short tick (the line plot's only mark)
-            each.push((x - 0.3, v));
-            each.push((x + 0.3, v));
-            each.push((f64::NAN, f64::NAN));
-            if rec.evaluation.evaluator == "full" && v > best_so_far {
-                best_so_far = v;
-            }
-        }
-        if best_so_far.is_finite() {
-            best.push((x, best_so_far));
-        }
-    }
-    let failed = r
-        .search
-        .history
-        .iter()
-        .filter(|h| h.evaluation.status != Status::Ok)
-        .count();
-    let mut series = vec![
-        Series {
-            label: format!("each design ({failed} failed or violating, not shown)"),
-            points: each,
-            color: RGBColor(150, 150, 150),
-            dashed: false,
-        },
-        Series {
-            label: "best so far (full dynamics)".into(),
-            points: best,
-            color: RGBColor(0, 0, 0),
-            dashed: false,
-        },
-    ];
-    for (k, (b, e)) in r.baselines.iter().enumerate() {
-        if let Some(v) = e.objective {
-            series.push(Series {
-                label: format!("baseline {} ({v:.3})", b.name),
-                points: vec![(0.0, v), (n + 1.0, v)],
-                color: series_color(k + 1),
-                dashed: true,
-            });
-        }
-    }
-    // headroom above the data for the legend (an unlabelled point draws nothing)
-    let top = series
-        .iter()
-        .flat_map(|s| s.points.iter().map(|p| p.1))
-        .filter(|y| y.is_finite())
-        .fold(0.0, f64::max);
-    series.push(Series {
-        label: String::new(),
-        points: vec![(0.0, 1.5 * top)],
-        color: RGBColor(255, 255, 255),
-        dashed: false,
-    });
-    write_figure(path, |p| {
-        plot::line_svg(
-            p,
-            "Design search: steady travel per cycle",
-            "designs evaluated",
-            "objective (mm per cycle)",
-            &series,
-        )
-    })
-}
-
-/// The robot of `sc` at t = 0 as a figure frame.
-fn frame_of(sc: &Scenario) -> anyhow::Result<(Frame, Vec<bool>)> {
-    let r = foxtail_scenario::resolve(sc).map_err(crate::dynamics_cmd::scenario_error)?;
-    let model = &r.built.model;
-    let poses = model.segment_states(0.0, &r.y0);
-    let frame = animation::frame_at(model, 0.0, &r.y0, &poses);
-    let upper_side = animation::upper_sides(model);
-    Ok((frame, upper_side))
-}
-
-fn write_robot_figure(
-    problem: &OptimizeProblem,
-    r: &OptimizeReport,
-    path: &Path,
-) -> anyhow::Result<()> {
-    let mut panels = Vec::new();
-    let rec_sc = problem.design_scenario(&r.values);
-    let (frame, upper_side) = frame_of(&rec_sc)?;
-    panels.push(Panel {
-        label: format!(
-            "recommended: {} mm per cycle",
-            fmt_obj(r.evaluation.objective)
-        ),
-        frame,
-        upper_side,
-    });
-    if let Some((b, e)) = r.baselines.iter().find(|(b, _)| b.name == "paper_graded") {
-        let (frame, upper_side) = frame_of(&problem.design_scenario(&b.values))?;
-        panels.push(Panel {
-            label: format!(
-                "the paper's graded set: {} mm per cycle",
-                fmt_obj(e.objective)
-            ),
-            frame,
-            upper_side,
-        });
-    }
-    let svg = panels_svg(
-        "Bristle sets in the pipe at t = 0 (static neutral starts)",
-        &panels,
-    );
-    write_atomic(path, svg.as_bytes())
-}
-
-/// The printable model of a scenario's robot at t = 0: each segment a plate, each
-/// bristle straight at its reference angle.
-pub fn print_model(sc: &Scenario) -> anyhow::Result<PrintModel> {
-    let built = sc.build(Some(0.0)).map_err(|e| UsageError(e.to_string()))?;
-    let model = &built.model;
-    let y0 = foxtail_dynamics::sim::initial_state(model, &built.q0);
-    let poses = model.segment_states(0.0, &y0);
-    let plates = model
-        .segments
-        .iter()
-        .zip(&poses)
-        .zip(&sc.segments)
-        .map(|((g, p), c)| PlateSpec {
-            name: g.name.clone(),
-            center_mm: [p[0] * 1e3, p[1] * 1e3],
-            angle_rad: p[2],
-            width_mm: g.width_m * 1e3,
-            height_mm: g.height_m * 1e3,
-            thickness_mm: c.thickness_mm,
-        })
-        .collect();
-    let bristles = sc
-        .bristles
-        .iter()
-        .zip(&model.bristles)
-        .zip(&built.bristle_names)
-        .map(|((c, b), name)| BristleSpec {
-            name: name.clone(),
-            segment: b.segment,
-            side: if b.side == Side::Upper {
-                print::Side::Upper
-            } else {
-                print::Side::Lower
-            },
-            anchor_mm: c.anchor_mm,
-            length_mm: c.length_mm,
-            theta_ref_rad: c.theta_ref_deg.to_radians(),
-            thickness_mm: c.thickness_mm,
-            width_mm: c.width_mm,
-        })
-        .collect();
-    let m = PrintModel { plates, bristles };
-    m.validate()
-        .map_err(|e| anyhow::anyhow!("printable model: {e}"))?;
-    Ok(m)
 }
 
 /// `foxtail evaluate`: the objective of one design.

@@ -35,6 +35,14 @@ pub enum OptimizeError {
     /// The search itself failed (argmin, a checkpoint, an interrupted run).
     #[error("search: {0}")]
     Search(String),
+    /// An output file could not be written.
+    #[error("writing {path}: {message}")]
+    Output {
+        /// The file.
+        path: String,
+        /// Why.
+        message: String,
+    },
     /// A checkpoint belongs to another config.
     #[error("cannot resume from {dir}: {reason}")]
     Resume {
@@ -53,7 +61,7 @@ impl OptimizeError {
             | OptimizeError::Parse { .. }
             | OptimizeError::Resume { .. } => true,
             OptimizeError::Scenario { source, .. } => source.is_bad_input(),
-            OptimizeError::Search(_) => false,
+            OptimizeError::Search(_) | OptimizeError::Output { .. } => false,
         }
     }
 }

@@ -15,11 +15,13 @@
 //! - [`stats`]: Spearman rank correlation for the fidelity and cycle-count studies.
 //! - [`study`]: those studies on seeded random designs.
 //! - [`print`](mod@print): the recommended robot as OpenSCAD source and a closed STL.
+//! - [`output`]: the files of a run's output folder (for the CLI and Python alike).
 
 pub mod config;
 pub mod design;
 mod error;
 pub mod objective;
+pub mod output;
 pub mod print;
 pub mod problem;
 pub mod search;

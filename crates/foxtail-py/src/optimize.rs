@@ -15,8 +15,8 @@ use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
-use foxtail_optimize::config::Environment;
 use foxtail_optimize::design::{evaluation_json, load_design};
+use foxtail_optimize::output::{recommended, write_outputs};
 use foxtail_optimize::problem::{OptimizeProblem, RunOptions};
 use foxtail_optimize::search::SearchHooks;
 use foxtail_optimize::OptimizeError;
@@ -37,7 +37,7 @@ fn opt_failure(e: OptimizeError) -> Failure {
 /// Run `work` on a worker thread with its own thread pool, every thread's
 /// simulations stopping once `flag` is set, while this thread (the GIL released)
 /// runs Python's signal handlers; a handler's exception sets `flag`.
-fn run_interruptible<T: Send>(
+pub(crate) fn run_interruptible<T: Send>(
     py: Python<'_>,
     flag: Arc<AtomicBool>,
     work: impl FnOnce() -> Result<T, Failure> + Send,
@@ -99,8 +99,8 @@ fn load_problem(
 }
 
 /// `foxtail optimize`: JSON text `{"report": ..., "recommended": ...}`, the search's
-/// report and the scenario `recommended.json` holds; with `out`, that file is
-/// written there too.
+/// report and the scenario `recommended.json` holds; with `out`, every file of
+/// `foxtail optimize --out` but its checkpoints is written there too.
 #[pyfunction]
 #[pyo3(signature = (config_path, config_json, sets, budget_evals, budget_s, seed, out))]
 #[allow(clippy::too_many_arguments)]
@@ -142,38 +142,13 @@ pub fn optimize(
     };
     run_interruptible(py, flag, move || {
         let report = problem.run(&opts, &hooks).map_err(opt_failure)?;
-        // what `foxtail simulate recommended.json` gives (the CLI's write_outputs)
-        let this_file = if problem.config.environments().first().is_some_and(|e| {
-            e.mu_k.is_none() && e.pipe_height_mm.is_none() && e.mass_factor.is_none()
-        }) {
-            report.evaluation.clone()
-        } else {
-            let mut ev = (*problem.full).clone();
-            ev.environments = vec![Environment {
-                name: "scenario as written".into(),
-                mu_k: None,
-                pipe_height_mm: None,
-                mass_factor: None,
-            }];
-            ev.evaluate_values(&report.values)
-        };
-        let rec = problem.recommended_scenario(&report, &this_file);
-        let rec = serde_json::to_value(&rec).map_err(|e| Failure::Panic(e.to_string()))?;
+        let rec = recommended(&problem, &report);
         if let Some(dir) = &out {
-            let dir = Path::new(dir);
-            std::fs::create_dir_all(dir)
-                .and_then(|_| {
-                    std::fs::write(
-                        dir.join("recommended.json"),
-                        serde_json::to_string_pretty(&rec).unwrap_or_default(),
-                    )
-                })
-                .map_err(|e| {
-                    Failure::BadInput(format!(
-                        "out {}: writing recommended.json: {e}",
-                        dir.display()
-                    ))
-                })?;
+            write_outputs(&problem, &report, &rec, Path::new(dir)).map_err(|e| match e {
+                // the folder is the caller's: one they cannot write to is bad input
+                OptimizeError::Output { .. } => Failure::BadInput(format!("out {dir}: {e}")),
+                other => opt_failure(other),
+            })?;
         }
         Ok(json!({"report": report, "recommended": rec}).to_string())
     })

@@ -20,8 +20,8 @@ WALL = {"wall_time_s"}
 @pytest.fixture(scope="module")
 def tiny_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("opt")
-    py = foxtail.optimize(TINY, out=out / "py")
-    run_cli("optimize", TINY, "--out", out / "cli")
+    py = foxtail.optimize(TINY, out=out / "py")  # seed 0 by default
+    run_cli("optimize", TINY, "--out", out / "cli", "--seed", "0")
     return py, out
 
 
@@ -38,6 +38,44 @@ def test_optimize_matches_cli(tiny_run):
         "baseline:uniform",
         "baseline:paper_graded",
     ]
+
+
+OUTPUTS = [
+    "recommended.json",
+    "recommended.csv",
+    "history.csv",
+    "convergence.svg",
+    "robot.svg",
+    "bristles.scad",
+    "bristles.stl",
+]
+
+
+def test_optimize_out_writes_the_clis_files(tiny_run):
+    py, out = tiny_run
+    assert sorted(p.name for p in (out / "py").iterdir()) == sorted(OUTPUTS)
+    for name in ["recommended.csv", "bristles.scad", "bristles.stl", "robot.svg"]:
+        assert (out / "py" / name).read_text() == (out / "cli" / name).read_text(), name
+    # history.csv and convergence.svg differ only by wall times: the same designs
+    # and objectives, row by row
+    def rows(d):
+        lines = (d / "history.csv").read_text().splitlines()
+        return [line.rsplit(",", 1)[0] for line in lines]
+
+    assert rows(out / "py") == rows(out / "cli")
+    assert (out / "py" / "convergence.svg").read_text().startswith("<svg")
+
+
+def test_seed_defaults_to_zero(tiny_run):
+    py, _ = tiny_run
+
+    def swarm(run):
+        # the designs the seeded swarm drew (the baselines come first, unseeded)
+        return [h["unit"] for h in run["report"]["search"]["history"] if h["stage"] == "swarm"]
+
+    assert swarm(py), "the tiny config evaluates no swarm designs"
+    assert swarm(foxtail.optimize(TINY, seed=0)) == swarm(py)
+    assert swarm(foxtail.optimize(TINY, seed=None)) != swarm(py)  # the config's seed, 1
 
 
 def test_evaluate_matches_cli(tiny_run, tmp_path):

@@ -10,8 +10,9 @@ there is one) plus keyword overrides that behave like the CLI's ``--set``::
 
 The numbers are the CLI's (``foxtail equilibrium --json``, ``fr-sweep --json``,
 ``simulate``'s summary.json, ``evaluate --json``). The GIL is released while a
-function computes; Ctrl-C stops a long ``simulate``, ``optimize`` or ``evaluate``
-within a second and raises ``KeyboardInterrupt``.
+function computes; Ctrl-C stops a long ``simulate``, ``optimize``, ``evaluate``,
+``fr_map``, ``fr_sweep`` or ``equilibrium`` within a second and raises
+``KeyboardInterrupt``.
 
 Errors: bad input raises ``ValueError`` with the CLI's message (it names the field);
 a solver that fails on valid input raises ``SolverError``; a Rust panic raises
@@ -264,18 +265,21 @@ def optimize(
     config: Config = None,
     budget_evals: Optional[int] = None,
     budget_s: Optional[float] = None,
-    seed: Optional[int] = None,
+    seed: Optional[int] = 0,
     out: Union[None, str, "os.PathLike[str]"] = None,
     **overrides: Any,
 ) -> Dict[str, Any]:
     """Design a bristle set (``foxtail optimize``): the config (default
     ``configs/optimize/default.json``, relative to the working directory; a dict's
-    scenario path is relative to it too), budgets, the seed (None: the config's) and
-    ``--set`` overrides such as ``**{"search.population": 4}``.
+    scenario path is relative to it too), budgets, the seed (default 0, as
+    ``--seed 0``; None: the config's ``search.seed``) and ``--set`` overrides such
+    as ``**{"search.population": 4}``.
 
     Returns ``{"report": ..., "recommended": ...}``: the search's report (history,
     baselines, re-checks, per-bristle statics) and the scenario the CLI writes as
-    ``recommended.json``; with ``out`` that file is written into the folder ``out``.
+    ``recommended.json``. With ``out``, the folder gets what ``foxtail optimize
+    --out`` writes there (recommended.json and .csv, history.csv, convergence.svg,
+    robot.svg, bristles.scad and .stl), from the same code; not its checkpoints.
     """
     if config is None:
         config = "configs/optimize/default.json"
