@@ -80,6 +80,28 @@ pub(crate) fn detached<T: Send>(
     .map_err(PyErr::from)
 }
 
+/// Test-only: panic inside one of the wrappers every function runs its work in
+/// (`"detached"`, `"statics"`, `"pool"`: a job of `optimize`'s thread pool), so the
+/// pytest suite can check that a Rust panic reaches Python as `RuntimeError` and
+/// nothing else. Not part of the API; the Python package does not export it.
+#[pyfunction]
+fn _panic_for_tests(py: Python<'_>, wrapper: &str) -> PyResult<()> {
+    fn boom() -> Result<(), Failure> {
+        panic!("deliberate test panic")
+    }
+    match wrapper {
+        "detached" => detached(py, boom),
+        "statics" => interrupt::interruptible_statics(py, |_| boom()),
+        "pool" => optimize::run_interruptible(py, Default::default(), || {
+            rayon::join(|| (), || boom().ok());
+            Ok(())
+        }),
+        other => Err(PyValueError::new_err(format!(
+            "wrapper `{other}`: use detached, statics or pool"
+        ))),
+    }
+}
+
 /// The module.
 #[pymodule]
 #[pyo3(name = "_native")]
@@ -94,5 +116,6 @@ fn foxtail_native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(dynamics::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(optimize::optimize, m)?)?;
     m.add_function(wrap_pyfunction!(optimize::evaluate, m)?)?;
+    m.add_function(wrap_pyfunction!(_panic_for_tests, m)?)?;
     Ok(())
 }
