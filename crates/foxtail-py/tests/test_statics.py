@@ -134,7 +134,8 @@ def test_solver_failure_raises_solver_error_with_the_clis_message():
 
 
 def test_ctrl_c_stops_a_long_fr_map_within_a_second():
-    # 90 x 90 points take minutes; the signal comes after 1 s, mid-map
+    # 300 x 300 points take about 5 s on an idle 2-core machine (90 x 90 took 0.5 s);
+    # the signal comes after 1 s, mid-map
     sent = []
 
     def interrupt():
@@ -143,9 +144,13 @@ def test_ctrl_c_stops_a_long_fr_map_within_a_second():
 
     timer = threading.Timer(1.0, interrupt)
     timer.start()
-    with pytest.raises(KeyboardInterrupt):
-        foxtail.fr_map(x=("theta_ref_deg", 5, 40, 90), y=("mu_k", 0.1, 0.8, 90))
-    stopped = time.perf_counter()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            foxtail.fr_map(x=("theta_ref_deg", 5, 40, 300), y=("mu_k", 0.1, 0.8, 300))
+        stopped = time.perf_counter()
+    finally:
+        # a map that ended first must not leave the signal to hit pytest itself
+        timer.cancel()
     timer.join()
     assert sent, "the map finished before the signal: make it longer"
     latency = stopped - sent[0]
@@ -154,4 +159,4 @@ def test_ctrl_c_stops_a_long_fr_map_within_a_second():
     # the map's worker threads have unwound: a new call runs at once, not behind them
     start = time.perf_counter()
     foxtail.fr_map(x=("theta_ref_deg", 5, 40, 3), y=("mu_k", 0.1, 0.8, 3))
-    assert time.perf_counter() - start < 5.0
+    assert time.perf_counter() - start < 1.0
