@@ -3,6 +3,7 @@
 //! work in, within what can be printed.
 //!
 //! - [`config`]: the optimisation config (`configs/optimize/*.json`), validated at load.
+//! - [`design`]: one design to evaluate (a design file or a `recommended.json`).
 //! - [`space`]: the design space: per-bristle lengths and angles from low-dimensional
 //!   families (uniform, linear, the paper's graded set, piecewise linear, free).
 //! - [`objective`]: a design's steady travel per cycle with the full dynamics, per
@@ -14,10 +15,13 @@
 //! - [`stats`]: Spearman rank correlation for the fidelity and cycle-count studies.
 //! - [`study`]: those studies on seeded random designs.
 //! - [`print`](mod@print): the recommended robot as OpenSCAD source and a closed STL.
+//! - [`output`]: the files of a run's output folder (for the CLI and Python alike).
 
 pub mod config;
+pub mod design;
 mod error;
 pub mod objective;
+pub mod output;
 pub mod print;
 pub mod problem;
 pub mod search;
