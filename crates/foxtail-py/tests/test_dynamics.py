@@ -86,11 +86,11 @@ def test_to_pandas():
         ({"bristles.0.length_mm": "long"}, "length_mm"),
     ],
 )
-def test_bad_input_raises_value_error_naming_the_field(overrides, field):
+def test_bad_input_raises_value_error_naming_the_field(overrides, field, tmp_path):
     with pytest.raises(ValueError, match=field) as e:
         foxtail.simulate(DRAG, **overrides)
     sets = [f"{k}={json.dumps(v)}" for k, v in overrides.items()]
-    args = ["simulate", DRAG, "--out", "results/tmp-pytest-bad"]
+    args = ["simulate", DRAG, "--out", str(tmp_path / "bad")]
     for s in sets:
         args += ["--set", s]
     cli = run_cli(*args, check=False)

@@ -45,12 +45,12 @@ def test_config_dict_and_path_are_the_same_config():
     assert plain(foxtail.equilibrium("configs/table1.json")) == plain(foxtail.equilibrium())
 
 
-def test_fr_sweep_matches_cli():
+def test_fr_sweep_matches_cli(tmp_path):
     values = foxtail.linspace(0.1, 0.8, 6)
     py = foxtail.fr_sweep("mu_k", values, **{"bristle.n_links": 5})
     cli = cli_json(
         "fr-sweep", "--json", "--param", "mu_k", "--from", "0.1", "--to", "0.8", "--steps", "6",
-        "--set", "bristle.n_links=5", "--out", "results/tmp-pytest-fr-sweep",
+        "--set", "bristle.n_links=5", "--out", str(tmp_path / "fr-sweep"),
     )
     assert json.loads(py["json"]) == cli
     pts = cli["points"]
