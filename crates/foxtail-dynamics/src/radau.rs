@@ -180,6 +180,13 @@ pub trait OdeSystem {
     fn solve_real(&mut self, _x: &mut [f64]) {}
     /// Solve `(lambda - J) (re + i im) = b` in place.
     fn solve_complex(&mut self, _re: &mut [f64], _im: &mut [f64]) {}
+    /// True when the caller asks the run to end now (a user's Ctrl-C): checked after
+    /// every accepted step, so a run stops within one step of the request even where
+    /// the samples are far apart in wall time (a stiff stretch); the integration then
+    /// ends as a sample callback's [`Control::Stop`] does. Default: never.
+    fn stop_requested(&self) -> bool {
+        false
+    }
     /// Number of switching functions (default 0: the right-hand side is smooth).
     ///
     /// A system with switching functions is piecewise smooth. It holds a *mode* that
@@ -1595,6 +1602,14 @@ pub fn integrate<S: OdeSystem>(
                 continue;
             }
             on_step(t, &y, &stats);
+            if sys.stop_requested() {
+                return Ok(Solution {
+                    t,
+                    y,
+                    stats,
+                    stopped: true,
+                });
+            }
             caljac = false;
             if last {
                 return Ok(Solution {
@@ -2247,6 +2262,54 @@ mod tests {
             errors.push(err * rtol);
         }
         assert!(errors[2] < errors[0] / 10.0, "no convergence: {errors:?}");
+    }
+
+    /// Decay that asks to stop once its right-hand side has been evaluated `after`
+    /// times (a Ctrl-C arriving between samples).
+    struct StopsSoon {
+        decay: Decay,
+        calls: usize,
+        after: usize,
+    }
+
+    impl OdeSystem for StopsSoon {
+        fn dim(&self) -> usize {
+            1
+        }
+        fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
+            self.calls += 1;
+            self.decay.rhs(t, y, dy);
+        }
+        fn stop_requested(&self) -> bool {
+            self.calls >= self.after
+        }
+    }
+
+    /// A stop request ends the run at the next accepted step, long before the next
+    /// sample, with the state there on the solution (not at a sample time).
+    #[test]
+    fn a_stop_request_ends_the_run_between_samples() {
+        let mut sys = StopsSoon {
+            decay: Decay { lambda: 1000.0 },
+            calls: 0,
+            after: 30,
+        };
+        let mut steps = 0;
+        let sol = integrate(
+            &mut sys,
+            0.0,
+            &[0.0],
+            10.0,
+            &[10.0],
+            &RadauSettings::default(),
+            |_, _| Control::Continue,
+            |_, _, _| steps += 1,
+        )
+        .unwrap();
+        assert!(sol.stopped);
+        assert!(sol.t > 0.0 && sol.t < 10.0, "stopped at {}", sol.t);
+        assert_eq!(steps, sol.stats.steps, "one check per accepted step");
+        assert!((sol.y[0] - sys.decay.exact(sol.t)).abs() < 1e-5);
     }
 
     #[test]

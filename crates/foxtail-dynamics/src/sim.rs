@@ -268,6 +268,10 @@ impl OdeSystem for RobotOde<'_> {
         self.it.solve_complex(re, im);
     }
 
+    fn stop_requested(&self) -> bool {
+        stop_requested()
+    }
+
     fn n_switching(&self) -> usize {
         if self.contact_events {
             foxtail_model::contact::SWITCHING_PER_POINT * self.model.n_contact_points()
@@ -479,8 +483,8 @@ thread_local! {
     static STOP: RefCell<Option<Arc<AtomicBool>>> = const { RefCell::new(None) };
 }
 
-/// Make every [`simulate`] run on the calling thread stop at its next sample once
-/// `flag` is set: the run ends `"interrupted"` with the samples computed so far and
+/// Make every [`simulate`] run on the calling thread stop within one integrator step
+/// once `flag` is set: the run ends `"interrupted"` with the samples computed so far and
 /// no error. `None` removes the flag; the previous one is returned. An embedding
 /// that must abort a run on the user's request (the Python package's Ctrl-C) sets it
 /// on its own thread, or on every worker of a thread pool it runs an optimisation
@@ -588,6 +592,10 @@ pub fn simulate(
         |t, _y, _stats| progress(t),
     );
     let wall = start.elapsed().as_secs_f64();
+    // a stop between samples ends the run through the integrator's own check
+    if matches!(&result, Ok(sol) if sol.stopped) && !stopped_steady {
+        interrupted = true;
+    }
     let tip_events = std::mem::take(&mut ode.tip_events);
     let initial_tip_states = std::mem::take(&mut ode.initial_tip_states);
     match result {

@@ -1,7 +1,7 @@
 //! Ctrl-C for long runs: the GIL is released while they compute, so Python's own
 //! `KeyboardInterrupt` cannot be raised until they return. The calling thread runs
 //! Python's signal handlers itself a few times a second ([`SignalPoll`]); when one
-//! raises, the runs stop at their next sample through the dynamics crate's
+//! raises, the runs stop within one integrator step through the dynamics crate's
 //! per-thread stop flag ([`foxtail_dynamics::sim::set_thread_stop_flag`]), and the
 //! exception is raised once the run has returned.
 //!

@@ -8,7 +8,7 @@
 //!
 //! Every computation runs with the GIL released ([`Python::detach`]). Long runs
 //! poll Python's signal handlers a few times a second and stop when one raises
-//! (Ctrl-C's `KeyboardInterrupt`): `simulate` and `optimize` at their next sample,
+//! (Ctrl-C's `KeyboardInterrupt`): `simulate` and `optimize` within one integrator step,
 //! through the dynamics crate's per-thread stop flag; the statics studies at their
 //! next point (`interrupt.rs`). A Rust panic is caught and raised as `RuntimeError`.
 

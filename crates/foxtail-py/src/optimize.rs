@@ -3,7 +3,7 @@
 //!
 //! Both run on a worker thread (and, for the search's parallel evaluations, a
 //! thread pool of its own) while the calling thread runs Python's signal handlers.
-//! On Ctrl-C every worker's simulations stop at their next sample (the dynamics
+//! On Ctrl-C every worker's simulations stop within one step (the dynamics
 //! crate's per-thread stop flag, set on each of them), and the search, which has no
 //! way to be stopped from outside, is unwound from its progress hook with a marker
 //! payload (`resume_unwind` runs no panic hook: nothing is printed); the marker is
