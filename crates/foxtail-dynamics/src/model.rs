@@ -243,8 +243,6 @@ pub struct Workspace {
     ends: Vec<[f64; 2]>,
     vends: Vec<[f64; 2]>,
     fends: Vec<[f64; 2]>,
-    // the potential's gradient over the links of the bristle being assembled
-    grad: Vec<f64>,
     // per bristle: the attachment point's offset from its segment's centre turned by
     // 90 deg (its velocity is the segment's plus psi_dot times this)
     perp: Vec<[f64; 2]>,
@@ -987,18 +985,14 @@ impl Model {
             let psi_s = p.psi;
             let psi_dot = p.psi_dot;
             let fk = &mut f[br.offset..br.offset + n];
-            ws.grad.clear();
-            ws.grad.resize(n, 0.0);
-            br.chain.add_potential_gradient_trig(
+            br.chain.add_scaled_potential_gradient_trig(
                 th,
                 sn.iter().copied(),
                 -side * psi_s,
                 side * g,
-                &mut ws.grad,
+                -1.0,
+                fk,
             );
-            for (fj, gj) in fk.iter_mut().zip(&ws.grad) {
-                *fj -= gj;
-            }
             // the dampers on the same relative rotations; the root spring and damper
             // turn against the segment ...
             let damping = &br.damping_n_m_s[..n];

@@ -288,18 +288,37 @@ impl LinkageSpring {
         g_m_s2: f64,
         grad: &mut [f64],
     ) {
+        self.add_scaled_potential_gradient_trig(theta, sin_theta, phi_rad, g_m_s2, 1.0, grad);
+    }
+
+    /// `scale` times the gradient of [`Self::add_potential_gradient_trig`] added into
+    /// `out`: -1 gives the springs' and gravity's generalised forces, which the
+    /// dynamics adds straight into its right-hand side.
+    #[inline]
+    pub fn add_scaled_potential_gradient_trig(
+        &self,
+        theta: &[f64],
+        sin_theta: impl IntoIterator<Item = f64>,
+        phi_rad: f64,
+        g_m_s2: f64,
+        scale: f64,
+        out: &mut [f64],
+    ) {
         let n = theta.len();
-        let (k1, ke) = (self.k_root_n_m_per_rad, self.k_else_n_m_per_rad);
-        grad[0] += k1 * (theta[0] - phi_rad - self.theta_ref_rad);
+        let (k1, ke) = (
+            scale * self.k_root_n_m_per_rad,
+            scale * self.k_else_n_m_per_rad,
+        );
+        out[0] += k1 * (theta[0] - phi_rad - self.theta_ref_rad);
         for i in 1..n {
             let m = ke * (theta[i] - theta[i - 1]);
-            grad[i] += m;
-            grad[i - 1] -= m;
+            out[i] += m;
+            out[i - 1] -= m;
         }
-        let mgl = self.link_mass_kg * g_m_s2 * self.link_length_m;
+        let mgl = scale * self.link_mass_kg * g_m_s2 * self.link_length_m;
         for (j, s) in sin_theta.into_iter().take(n).enumerate() {
             // link j lifts its own centre by half and every link below it fully
-            grad[j] += mgl * s * ((n - j) as f64 - 0.5);
+            out[j] += mgl * s * ((n - j) as f64 - 0.5);
         }
     }
 
