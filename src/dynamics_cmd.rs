@@ -256,7 +256,9 @@ fn actuation_inputs(sc: &Scenario) -> Vec<(String, Profile)> {
 /// segments.
 fn write_gait_figure(sc: &Scenario, built: &Built, run: &Run, path: &Path) -> anyhow::Result<()> {
     let panels = gait_panels(sc, built, run);
-    write_figure(path, |p| plot::stacked_svg(p, "time (s)", &panels))
+    Ok(write_figure(path, |p| {
+        plot::stacked_svg(p, "time (s)", &panels)
+    })?)
 }
 
 /// The panels of the gait figure (see [`write_gait_figure`]): (title, y label, series).
@@ -443,10 +445,10 @@ pub fn write_animation(built: &Built, run: &Run, path: &Path) -> anyhow::Result<
         .first()
         .map(|s| format!("foxtail robot, reference body `{}`", s.name))
         .unwrap_or_default();
-    write_atomic(
+    Ok(write_atomic(
         path,
         animation::animated_svg(&title, &frames, &upper).as_bytes(),
-    )
+    )?)
 }
 
 fn run_states(run: &Run, idx: usize) -> Option<&[f64]> {

@@ -78,7 +78,7 @@ fn series_of(lines: &[foxtail_paper::LineSpec]) -> Vec<Series> {
 /// line plot, a linear panel over a log panel as the two-panel figure, anything
 /// else as stacked panels.
 fn draw_spec(f: &FigureSpec, path: &Path) -> anyhow::Result<()> {
-    match f.panels.as_slice() {
+    let drawn = match f.panels.as_slice() {
         [p] if !p.log_y => {
             plot::line_svg(path, &f.title, &f.x_label, &p.y_label, &series_of(&p.lines))
         }
@@ -100,7 +100,8 @@ fn draw_spec(f: &FigureSpec, path: &Path) -> anyhow::Result<()> {
                 .map(|p| (p.title.clone(), p.y_label.clone(), series_of(&p.lines)))
                 .collect::<Vec<_>>(),
         ),
-    }
+    };
+    Ok(drawn?)
 }
 
 /// Write `name.svg` and `name.png` with `draw`, recording both.
@@ -151,7 +152,7 @@ fn write_study(out: &StudyOutput, dir: &Path) -> anyhow::Result<Vec<String>> {
     }
     for s in &out.shapes {
         both(dir, &s.name, &mut files, |p| {
-            plot::shapes_svg(p, &s.title, &s.shapes, s.ground_mm)
+            Ok(plot::shapes_svg(p, &s.title, &s.shapes, s.ground_mm)?)
         })?;
         let mut text = String::from("shape,joint,x_mm,y_mm\n");
         for (label, pts) in &s.shapes {
@@ -177,7 +178,7 @@ fn write_study(out: &StudyOutput, dir: &Path) -> anyhow::Result<Vec<String>> {
             }
         }
         both(dir, &st.name, &mut files, |p| {
-            plot::robot_strip(p, &st.title, &frames, &upper)
+            Ok(plot::robot_strip(p, &st.title, &frames, &upper)?)
         })?;
         let mut text = String::from("frame,element,index,point,x_mm,y_mm\n");
         for (cap, f) in &frames {
@@ -208,7 +209,7 @@ fn write_study(out: &StudyOutput, dir: &Path) -> anyhow::Result<Vec<String>> {
         let panels = dynamics_cmd::gait_panels(&r.scenario, &r.built, &r.run);
         let name = format!("{}-gait", r.label);
         both(dir, &name, &mut files, |p| {
-            plot::stacked_svg(p, "time (s)", &panels)
+            Ok(plot::stacked_svg(p, "time (s)", &panels)?)
         })?;
         let mut text = String::from("panel,line,time_s,value\n");
         for (title, _, series) in &panels {

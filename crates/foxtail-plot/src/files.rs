@@ -4,23 +4,24 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use anyhow::Context;
+use crate::{PlotError, Result};
 
 /// Write `bytes` to `path` atomically.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     let dir = path
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    std::fs::create_dir_all(dir).map_err(PlotError::file(format!("creating {}", dir.display())))?;
     let tmp = temp_path(path);
     {
-        let mut f =
-            std::fs::File::create(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
+        let mut f = std::fs::File::create(&tmp)
+            .map_err(PlotError::file(format!("creating {}", tmp.display())))?;
         f.write_all(bytes)?;
         f.sync_all()?;
     }
-    std::fs::rename(&tmp, path).with_context(|| format!("renaming into {}", path.display()))?;
+    std::fs::rename(&tmp, path)
+        .map_err(PlotError::file(format!("renaming into {}", path.display())))?;
     Ok(())
 }
 
@@ -34,7 +35,7 @@ pub fn temp_path(path: &Path) -> PathBuf {
 }
 
 /// Write a value as pretty JSON, atomically.
-pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> anyhow::Result<()> {
+pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<()> {
     let text = serde_json::to_string_pretty(value)?;
     write_atomic(path, text.as_bytes())
 }
@@ -44,13 +45,15 @@ pub fn csv_opt(v: Option<f64>) -> String {
     v.map(|x| format!("{x:.9e}")).unwrap_or_default()
 }
 
-/// Render a figure to a temp path with `draw`, then rename it into place.
-pub fn write_figure(
+/// Render a figure to a temp path with `draw`, then rename it into place. `draw`
+/// may fail with any error a [`PlotError`] converts into (a caller's own).
+pub fn write_figure<E: From<PlotError>>(
     path: &Path,
-    draw: impl FnOnce(&Path) -> anyhow::Result<()>,
-) -> anyhow::Result<()> {
+    draw: impl FnOnce(&Path) -> std::result::Result<(), E>,
+) -> std::result::Result<(), E> {
     if let Some(dir) = path.parent() {
-        std::fs::create_dir_all(dir)?;
+        std::fs::create_dir_all(dir)
+            .map_err(PlotError::file(format!("creating {}", dir.display())))?;
     }
     let ext = path
         .extension()
@@ -64,6 +67,7 @@ pub fn write_figure(
         std::process::id()
     ));
     draw(&tmp)?;
-    std::fs::rename(&tmp, path).with_context(|| format!("renaming into {}", path.display()))?;
+    std::fs::rename(&tmp, path)
+        .map_err(PlotError::file(format!("renaming into {}", path.display())))?;
     Ok(())
 }

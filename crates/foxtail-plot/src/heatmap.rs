@@ -3,7 +3,7 @@
 use std::ops::Range;
 use std::path::Path;
 
-use anyhow::{anyhow, bail, Context, Result};
+use crate::{bail, PlotError, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -108,10 +108,13 @@ impl<'a> HeatGrid<'a> {
         if xs.is_empty() || ys.is_empty() {
             return Ok(None);
         }
-        let expected = xs
-            .len()
-            .checked_mul(ys.len())
-            .ok_or_else(|| anyhow!("heatmap grid {}x{} is too large", xs.len(), ys.len()))?;
+        let expected = xs.len().checked_mul(ys.len()).ok_or_else(|| {
+            PlotError::Data(format!(
+                "heatmap grid {}x{} is too large",
+                xs.len(),
+                ys.len()
+            ))
+        })?;
         if values.len() != expected {
             bail!(
                 "heatmap has {} values but the grid is {}x{} = {expected}",
@@ -121,8 +124,8 @@ impl<'a> HeatGrid<'a> {
             );
         }
         Ok(Some(Self {
-            x_edges: cell_edges(xs).context("heatmap x coordinates")?,
-            y_edges: cell_edges(ys).context("heatmap y coordinates")?,
+            x_edges: cell_edges(xs).map_err(|e| e.context("heatmap x coordinates"))?,
+            y_edges: cell_edges(ys).map_err(|e| e.context("heatmap y coordinates"))?,
             nx: xs.len(),
             values,
         }))

@@ -50,11 +50,59 @@ use std::ops::Range;
 use std::path::Path;
 use std::sync::OnceLock;
 
-use anyhow::{anyhow, bail, Context, Result};
 use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint};
 use plotters::coord::Shift;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
+
+/// Why a figure or a result file could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum PlotError {
+    /// A file could not be created, written or renamed.
+    #[error("{what}: {source}")]
+    File {
+        /// What was being done, with the path.
+        what: String,
+        /// The I/O error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// An I/O error without a path to name.
+    #[error(transparent)]
+    Io(#[from] std::io::Error),
+    /// A value could not be written as JSON.
+    #[error(transparent)]
+    Json(#[from] serde_json::Error),
+    /// plotters failed to draw.
+    #[error("plotting failed: {0}")]
+    Draw(String),
+    /// The data cannot be drawn (a range too large, cells out of order, ...).
+    #[error("{0}")]
+    Data(String),
+}
+
+impl PlotError {
+    /// The same error, prefixed by what was being drawn.
+    pub fn context(self, what: &str) -> PlotError {
+        PlotError::Data(format!("{what}: {self}"))
+    }
+
+    /// An I/O error while `what` (which names the path).
+    pub fn file(what: String) -> impl FnOnce(std::io::Error) -> PlotError {
+        move |source| PlotError::File { what, source }
+    }
+}
+
+/// This crate's results.
+pub type Result<T, E = PlotError> = std::result::Result<T, E>;
+
+/// Return a [`PlotError::Data`] built like `format!`.
+macro_rules! bail {
+    ($($arg:tt)*) => {
+        return Err($crate::PlotError::Data(format!($($arg)*)))
+    };
+}
+pub(crate) use bail;
 
 /// Font family used for every piece of text.
 const FONT: &str = "sans-serif";
@@ -119,9 +167,9 @@ fn text_width(text: &str, size: f64) -> f64 {
         .map_or(0.0, |(w, _)| f64::from(w))
 }
 
-/// Converts any displayable plotting error into an [`anyhow::Error`].
-fn draw_err<E: std::fmt::Display>(e: E) -> anyhow::Error {
-    anyhow!("plotting failed: {e}")
+/// Converts any displayable plotting error into a [`PlotError::Draw`].
+fn draw_err<E: std::fmt::Display>(e: E) -> PlotError {
+    PlotError::Draw(e.to_string())
 }
 
 // ---------------------------------------------------------------------------
@@ -172,7 +220,7 @@ fn render(path: &Path, format: Format, size: (u32, u32), figure: &impl Figure) -
             root.present().map_err(draw_err)
         }
     };
-    presented.with_context(|| format!("writing {}", path.display()))
+    presented.map_err(|e| e.context(&format!("writing {}", path.display())))
 }
 
 /// Draws `figure` at `size` pixels into `path`, in the format its extension names.

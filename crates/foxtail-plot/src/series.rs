@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use anyhow::{anyhow, Result};
+use crate::{PlotError, Result};
 use plotters::coord::Shift;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
@@ -94,7 +94,7 @@ pub fn stacked_svg(
     let height = u32::try_from(n)
         .ok()
         .and_then(|n| n.checked_mul(STACKED_PANEL_HEIGHT))
-        .ok_or_else(|| anyhow!("{n} stacked panels are too many to draw"))?;
+        .ok_or_else(|| PlotError::Data(format!("{n} stacked panels are too many to draw")))?;
     let widest = panels
         .iter()
         .flat_map(|(_, _, series)| legend_entries(series))
