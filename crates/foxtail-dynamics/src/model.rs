@@ -135,6 +135,18 @@ pub struct KinematicsBuffers {
 }
 
 impl Bristle {
+    /// The wall this bristle touches, of the walls (`lower`, `upper`), if there is one.
+    pub(crate) fn wall(
+        &self,
+        lower: ProfileValue,
+        upper: Option<ProfileValue>,
+    ) -> Option<ProfileValue> {
+        match self.side {
+            Side::Lower => Some(lower),
+            Side::Upper => upper,
+        }
+    }
+
     /// Where the bristle is attached and how that point moves, (m, m/s), on its
     /// segment at pose `p`.
     fn attachment(&self, p: &Pose) -> ([f64; 2], [f64; 2]) {
@@ -397,7 +409,12 @@ fn segment_corners(seg: &Segment) -> [[f64; 2]; 4] {
 
 /// Penetration into the wall on `side`'s side of it and its rate (m, m/s) of a point at
 /// `pos` moving at `vel`.
-fn penetration(side: Side, wall: ProfileValue, pos: [f64; 2], vel: [f64; 2]) -> (f64, f64) {
+pub(crate) fn penetration(
+    side: Side,
+    wall: ProfileValue,
+    pos: [f64; 2],
+    vel: [f64; 2],
+) -> (f64, f64) {
     match side {
         Side::Lower => (wall.value - pos[1], wall.rate - vel[1]),
         Side::Upper => (pos[1] - wall.value, vel[1] - wall.rate),
@@ -926,11 +943,7 @@ impl Model {
                 ..TipForces::default()
             };
             if self.contact_enabled {
-                let wall = match br.side {
-                    Side::Lower => Some(lower),
-                    Side::Upper => upper,
-                };
-                if let Some(wall) = wall {
+                if let Some(wall) = br.wall(lower, upper) {
                     let mode = |i: usize| ws.modes.get(point + i).copied();
                     let band = ws.corner_band;
                     let (normal, friction) =
@@ -1427,7 +1440,7 @@ impl Model {
             pot += chain.elastic_energy_j(theta, -side * psi)
                 + n as f64 * chain.link_mass_kg * g * root[1]
                 + side * chain.gravity_energy_j(theta, g);
-            let wall = self.bristle_wall(br, lower, upper);
+            let wall = br.wall(lower, upper);
             for (i, link) in chain
                 .walk(side, root, root_vel, theta, theta_dot)
                 .enumerate()
@@ -1482,19 +1495,6 @@ impl Model {
         8 * self.segments.len() + self.bristles.iter().map(|b| b.chain.n_links).sum::<usize>()
     }
 
-    /// The wall a bristle touches at walls (`lower`, `upper`), if there is one.
-    fn bristle_wall(
-        &self,
-        br: &Bristle,
-        lower: ProfileValue,
-        upper: Option<ProfileValue>,
-    ) -> Option<ProfileValue> {
-        match br.side {
-            Side::Lower => Some(lower),
-            Side::Upper => upper,
-        }
-    }
-
     /// Every contact point's penetration, its rate and its slip velocity at (t, y),
     /// into `out` (resized to [`Model::n_contact_points`]), with the law it touches by.
     /// `buf` holds the coordinates and poses between calls (the integrator asks at
@@ -1537,7 +1537,7 @@ impl Model {
         let mut at = 8 * self.segments.len();
         for br in &self.bristles {
             let n = br.chain.n_links;
-            let wall = self.bristle_wall(br, lower, upper);
+            let wall = br.wall(lower, upper);
             let (root, root_vel) = br.attachment(&poses[br.segment]);
             let (theta, theta_dot) = (&q[br.offset..br.offset + n], &qd[br.offset..br.offset + n]);
             let links = br

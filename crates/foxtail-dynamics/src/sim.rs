@@ -14,7 +14,7 @@ use crate::iteration::BlockIteration;
 use crate::jacobian::StructuredJacobian;
 use foxtail_model::{ContactMode, FrictionMode, KinkBand, NormalMode};
 
-use crate::model::{ContactPoint, KinematicsBuffers, Model, TipForces, Workspace};
+use crate::model::{penetration, ContactPoint, KinematicsBuffers, Model, TipForces, Workspace};
 use crate::radau::{integrate, Control, IntegrationStats, OdeSystem, RadauSettings};
 use crate::scenario::{SimulationConfig, SteadySlideStop, MAX_SAMPLES};
 use crate::DynamicsError;
@@ -701,14 +701,12 @@ pub fn deepest_penetration_m(model: &Model, samples: &[Sample], states: &[Vec<f6
     for (s, y) in samples.iter().zip(states) {
         let (lower, upper) = model.walls(s.t_s);
         for (b, pts) in model.bristle_shapes(s.t_s, y).iter().enumerate() {
-            let side = model.bristles[b].side;
+            let br = &model.bristles[b];
+            let Some(wall) = br.wall(lower, upper) else {
+                continue;
+            };
             for p in pts.iter().skip(1) {
-                let d = match (side, upper) {
-                    (crate::model::Side::Lower, _) => lower.value - p[1],
-                    (crate::model::Side::Upper, Some(u)) => p[1] - u.value,
-                    (crate::model::Side::Upper, None) => f64::NEG_INFINITY,
-                };
-                out[b] = out[b].max(d);
+                out[b] = out[b].max(penetration(br.side, wall, *p, [0.0, 0.0]).0);
             }
         }
     }

@@ -436,13 +436,8 @@ impl OptimizeProblem {
         if let Some(at) = order.iter().position(|&i| i == report.best) {
             order[..=at].rotate_right(1);
         }
-        let mut seen: Vec<Vec<u64>> = Vec::new();
-        order.retain(|&i| {
-            let key: Vec<u64> = report.history[i].unit.iter().map(|v| v.to_bits()).collect();
-            let fresh = !seen.contains(&key);
-            seen.push(key);
-            fresh
-        });
+        let mut seen = std::collections::HashSet::new();
+        order.retain(|&i| seen.insert(crate::search::key(&report.history[i].unit)));
         order.truncate(1 + r.fallback_candidates);
         let mut rejected = Vec::new();
         let mut first: Option<Vec<Recheck>> = None;

@@ -111,7 +111,9 @@ fn clamp_unit(x: &[f64]) -> (Vec<f64>, f64) {
     (c, out)
 }
 
-fn key(x: &[f64]) -> Vec<u64> {
+/// A unit-cube point as its exact bit patterns: the evaluation cache's key, and what
+/// makes two designs the same one.
+pub(crate) fn key(x: &[f64]) -> Vec<u64> {
     x.iter().map(|v| v.to_bits()).collect()
 }
 

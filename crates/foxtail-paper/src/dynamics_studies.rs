@@ -896,21 +896,19 @@ pub fn gait(
     root: &Path,
     tick: &(dyn Fn() + Sync),
 ) -> Result<StudyOutput, PaperError> {
-    // the runs, then (with `compare_law`) each again under the other law
-    const COMPARE: &str = "\u{0}compare";
+    // the runs, then (with `compare_law`) each again under the other law, in the same
+    // order: run i's comparison is compared[i]
     let mut jobs: Vec<_> = s
         .runs
         .iter()
         .map(|r| (r.scenario.clone(), vec![], r.label.clone()))
         .collect();
     if let Some(c) = &s.compare_law {
-        jobs.extend(s.runs.iter().map(|r| {
-            (
-                r.scenario.clone(),
-                c.sets.clone(),
-                format!("{}{COMPARE}", r.label),
-            )
-        }));
+        jobs.extend(
+            s.runs
+                .iter()
+                .map(|r| (r.scenario.clone(), c.sets.clone(), r.label.clone())),
+        );
     }
     let mut runs = run_all(root, &jobs, tick)?;
     let compared: Vec<ScenarioRun> = runs.split_off(s.runs.len());
@@ -934,15 +932,13 @@ pub fn gait(
             .map(|v| v * 1e3)
             .ok_or_else(|| PaperError::Missing(format!("{}: no whole cycle", r.file)))
     };
-    for r in &runs {
+    for (i, r) in runs.iter().enumerate() {
         let per: Vec<f64> = travel_per_cycle_m(&r.run.samples, period(r)?)
             .iter()
             .map(|v| v * 1e3)
             .collect();
         let rep = &r.run.report;
-        let other = compared
-            .iter()
-            .find(|c| c.label == format!("{}{COMPARE}", r.label));
+        let other = compared.get(i);
         let other_steady = other.map(steady_mm).transpose()?;
         out.number(
             &r.label,
