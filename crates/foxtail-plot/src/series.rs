@@ -414,27 +414,40 @@ fn draw_two_panel<DB: DrawingBackend>(
 
     // Data.
     let top_bounds = Bounds::new(&xr, &top_yr);
-    let mut top_label = false;
-    for s in top {
-        top_label |= draw_runs(&mut top_chart, s, runs(&s.points, linear), &top_bounds)?;
-    }
-    if ty.get().is_none() {
-        draw_centered_note(&top_chart.plotting_area().strip_coord_spec(), "no data")?;
-    }
-    if top_label {
-        draw_legend(&mut top_chart)?;
-    }
-
+    draw_panel_data(&mut top_chart, top, linear, &top_bounds, ty.get().is_some())?;
     let bot_bounds = Bounds::new(&xr, &bot_yr);
-    let mut bot_label = false;
-    for s in bottom {
-        bot_label |= draw_runs(&mut bot_chart, s, runs(&s.points, to_log), &bot_bounds)?;
+    draw_panel_data(
+        &mut bot_chart,
+        bottom,
+        to_log,
+        &bot_bounds,
+        by.get().is_some(),
+    )
+}
+
+/// One panel's series through `map` (clipped to `bounds`), a "no data" note when
+/// the panel has none, and its legend when a series is labelled.
+fn draw_panel_data<'a, DB, X, Y>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<X, Y>>,
+    series: &[Series],
+    map: impl Fn((f64, f64)) -> Option<(f64, f64)> + Copy,
+    bounds: &Bounds,
+    has_data: bool,
+) -> Result<()>
+where
+    DB: DrawingBackend + 'a,
+    X: Ranged<ValueType = f64>,
+    Y: Ranged<ValueType = f64>,
+{
+    let mut labelled = false;
+    for s in series {
+        labelled |= draw_runs(chart, s, runs(&s.points, map), bounds)?;
     }
-    if by.get().is_none() {
-        draw_centered_note(&bot_chart.plotting_area().strip_coord_spec(), "no data")?;
+    if !has_data {
+        draw_centered_note(&chart.plotting_area().strip_coord_spec(), "no data")?;
     }
-    if bot_label {
-        draw_legend(&mut bot_chart)?;
+    if labelled {
+        draw_legend(chart)?;
     }
     Ok(())
 }
