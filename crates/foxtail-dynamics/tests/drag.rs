@@ -92,3 +92,40 @@ fn forward_drag_slides_at_the_static_forward_normal_force() {
         "dynamic {n_dyn} vs static {n_static}"
     );
 }
+
+/// Issue 14's round-off check: a 1e-12 m change of a drag's start height (its
+/// prescribed body height) changes the run's accepted step count by under 5 %.
+/// Before the contact law's switches were events the counts swung by 2 to 5x with
+/// such nudges; measured 2026-12-18 with nudges of up to 5e-12 m: 2200 to 2228 steps
+/// at 14.0 mm (1.2 %), 356 to 370 at 13.9 mm (2.2 %).
+#[test]
+fn a_picometre_change_of_the_start_height_moves_a_drags_step_count_by_under_5_percent() {
+    for (name, h_mm) in [
+        ("backward-drag-14.0.json", 14.0),
+        ("backward-drag-13.9.json", 13.9),
+    ] {
+        let path = format!(
+            "{}/../../configs/scenarios/{name}",
+            env!("CARGO_MANIFEST_DIR")
+        );
+        let steps: Vec<usize> = [0.0, 1e-9, -1e-9, 2e-9]
+            .iter()
+            .map(|dy_mm| {
+                let set = format!("root.y.prescribed_mm.constant={:?}", h_mm + dy_mm);
+                let sc = foxtail_scenario::load_file(std::path::Path::new(&path), &[set])
+                    .unwrap()
+                    .scenario;
+                let (run, _, _) = run_drag(&sc);
+                run.report.steps
+            })
+            .collect();
+        let (lo, hi) = (
+            *steps.iter().min().unwrap() as f64,
+            *steps.iter().max().unwrap() as f64,
+        );
+        assert!(
+            hi / lo < 1.05,
+            "{name}: step counts {steps:?} under 1e-12 m nudges of the start height"
+        );
+    }
+}
