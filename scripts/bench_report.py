@@ -71,6 +71,7 @@ ROWS = [
     ("gait_horizontal_force_one_cycle", "one 2 s cycle", "2 s"),
     ("gait_inchworm_one_cycle", "one 2 s cycle", "2 s"),
     ("gait_carangiform_one_cycle", "the first cycle, with the start transient", "2 s"),
+    ("gait_carangiform_steady_cycle", "the second cycle, from the first's end state", "2 s"),
 ]
 
 

@@ -362,6 +362,24 @@ fn gaits(c: &mut Criterion) {
             name.trim_end_matches(".json").replace('-', "_")
         );
         bench_simulation(c, &id, &built, &y0, &sc.simulation);
+        if name == "gait-carangiform.json" {
+            // A steady cycle: the second, started from the first's end state (every
+            // prescription of the gait has the 2 s period, so t = 0 there is t = 2 s);
+            // the first cycle's settling onto the bristles costs a third of it.
+            let steady = simulate(&built.model, &one.y_end, &sc.simulation, |_| {});
+            assert!(steady.error.is_none(), "{name}: {:?}", steady.error);
+            eprintln!(
+                "{name}: the second cycle alone {:.2} s wall ({} steps)",
+                steady.report.wall_time_s, steady.report.steps
+            );
+            bench_simulation(
+                c,
+                "gait_carangiform_steady_cycle",
+                &built,
+                &one.y_end,
+                &sc.simulation,
+            );
+        }
     }
 }
 

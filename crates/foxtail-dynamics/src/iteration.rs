@@ -165,6 +165,11 @@ pub struct MassBlocks {
 #[derive(Debug, Clone, Default)]
 struct BlockLu<T> {
     lambda: T,
+    /// Per bristle: the unknowns of its block, as indices into `rhs` (its links'
+    /// free indices, then `nf + p` for each held contact point `p` on it).
+    idx: Vec<Vec<usize>>,
+    /// A bristle block's right-hand side / solution, gathered.
+    yk: Vec<T>,
     /// Per bristle: the LU factors of `G_kk`, its pivots, `X_k = G_kk^-1 G_kb`
     /// (row-major `n x nbf`) and `G_bk` (row-major `nbf x n`).
     gkk: Vec<Vec<T>>,
@@ -193,6 +198,18 @@ pub struct BlockIteration {
     pub(crate) mass: MassBlocks,
     /// `[R_q | R_v]`, column-major `nf x 2 nf` (structural zeros included, never read).
     pub(crate) r: Vec<f64>,
+    /// Held sticking (see [`crate::jacobian`]): per contact point, `Some(p)` if its
+    /// friction is held as an unknown; empty when nothing is held (no algebraic states).
+    pub(crate) held: Vec<Option<usize>>,
+    /// `dg/dy` (column-major, `2 nf` columns of one row per point), `dr/dF`
+    /// (column-major, `nf` rows per point) and `dg_p/dF_p`.
+    pub(crate) gy: Vec<f64>,
+    pub(crate) rf: Vec<f64>,
+    pub(crate) gf: Vec<f64>,
+    /// Per bristle: its first contact point and its point count.
+    points: Vec<(usize, usize)>,
+    /// Contact points (the algebraic states when held).
+    np: usize,
     real: BlockLu<f64>,
     complex: BlockLu<c64>,
     /// The complex right-hand side.
@@ -217,6 +234,15 @@ impl BlockIteration {
                     (f0, b.chain.n_links)
                 })
                 .collect(),
+            points: model
+                .bristles
+                .iter()
+                .scan(8 * model.segments.len(), |at, b| {
+                    *at += b.chain.n_links;
+                    Some((*at - b.chain.n_links, b.chain.n_links))
+                })
+                .collect(),
+            np: model.n_contact_points(),
             ..Default::default()
         }
     }
@@ -224,6 +250,9 @@ impl BlockIteration {
     /// Whether the Jacobian blocks are all finite.
     pub fn is_finite(&self) -> bool {
         self.r.iter().all(|v| v.is_finite())
+            && self.gy.iter().all(|v| v.is_finite())
+            && self.rf.iter().all(|v| v.is_finite())
+            && self.gf.iter().all(|v| v.is_finite())
             && self.mass.mbb.iter().all(|v| v.is_finite())
             && self.mass.mkk.iter().flatten().all(|v| v.is_finite())
             && self.mass.mkb.iter().flatten().all(|v| v.is_finite())
@@ -266,28 +295,61 @@ impl BlockIteration {
             v.resize(nbr, Vec::new());
         }
         lu.piv.resize(nbr, Vec::new());
+        lu.idx.resize(nbr, Vec::new());
+        let (nf, np) = (self.nf, self.np);
+        // held sticking: a held point's row is its friction equation g, its column
+        // the friction unknown F (the v rows times lambda M: `- lambda dr/dF`; the g
+        // row times -lambda: `dg/dq + lambda dg/dv` and `lambda dg/dF`)
+        let gq = |p: usize, j: usize| self.gy[j * np + p];
+        let gv = |p: usize, j: usize| self.gy[(nf + j) * np + p];
+        let g_row = |p: usize, j: usize| T::real(gq(p, j)) + lambda * gv(p, j);
+        let f_col = |i: usize, p: usize| -(lambda * self.rf[p * nf + i]);
         for (k, &(f0, n)) in self.bristles.iter().enumerate() {
             let (mkk, mkb) = (&self.mass.mkk[k], &self.mass.mkb[k]);
+            let idx = &mut lu.idx[k];
+            idx.clear();
+            idx.extend(f0..f0 + n);
+            if !self.held.is_empty() {
+                let (p0, np_k) = self.points[k];
+                idx.extend(
+                    (p0..p0 + np_k)
+                        .filter(|&p| self.held[p].is_some())
+                        .map(|p| nf + p),
+                );
+            }
+            let m = idx.len();
             let gkk = &mut lu.gkk[k];
             gkk.clear();
-            for i in 0..n {
-                for j in 0..n {
-                    gkk.push(g(mkk[i * n + j], f0 + i, f0 + j));
+            for (i, &ri) in idx.iter().enumerate() {
+                for (j, &cj) in idx.iter().enumerate() {
+                    gkk.push(match (i < n, j < n) {
+                        (true, true) => g(mkk[i * n + j], ri, cj),
+                        (true, false) => f_col(ri, cj - nf),
+                        (false, true) => g_row(ri - nf, cj),
+                        (false, false) if i == j => lambda * self.gf[ri - nf],
+                        (false, false) => T::ZERO,
+                    });
                 }
             }
-            if !lu_factor(gkk, n, &mut lu.piv[k]) {
+            if !lu_factor(gkk, m, &mut lu.piv[k]) {
                 return false;
             }
             // X_k = G_kk^-1 G_kb, one body column at a time
             let xkb = &mut lu.xkb[k];
             xkb.clear();
-            xkb.resize(n * nbf, T::ZERO);
+            xkb.resize(m * nbf, T::ZERO);
             let col = &mut lu.rhs;
             for (c, &b) in self.body.iter().enumerate() {
                 col.clear();
-                col.extend((0..n).map(|i| g(mkb[i * nbf + c], f0 + i, b)));
-                lu_solve_factored(gkk, n, &lu.piv[k], col);
-                for i in 0..n {
+                col.extend(idx.iter().enumerate().map(|(i, &ri)| {
+                    if i < n {
+                        g(mkb[i * nbf + c], ri, b)
+                    } else {
+                        g_row(ri - nf, b)
+                    }
+                }));
+                lu_solve_factored(gkk, m, &lu.piv[k], col);
+                for i in 0..m {
                     xkb[i * nbf + c] = col[i];
                 }
             }
@@ -295,13 +357,17 @@ impl BlockIteration {
             let gbk = &mut lu.gbk[k];
             gbk.clear();
             for (r, &a) in self.body.iter().enumerate() {
-                for j in 0..n {
-                    gbk.push(g(mkb[j * nbf + r], a, f0 + j));
+                for (j, &cj) in idx.iter().enumerate() {
+                    gbk.push(if j < n {
+                        g(mkb[j * nbf + r], a, cj)
+                    } else {
+                        f_col(a, cj - nf)
+                    });
                 }
                 for c in 0..nbf {
                     let mut s = T::ZERO;
-                    for j in 0..n {
-                        s += gbk[r * n + j] * xkb[j * nbf + c];
+                    for j in 0..m {
+                        s += gbk[r * m + j] * xkb[j * nbf + c];
                     }
                     lu.schur[r * nbf + c] -= s;
                 }
@@ -310,12 +376,32 @@ impl BlockIteration {
         nbf == 0 || lu_factor(&mut lu.schur, nbf, &mut lu.schur_piv)
     }
 
-    /// `out = lambda M r2 + R_q r1` (free-indexed), the right-hand side of `G x2`.
-    fn reduced_rhs<T: Scalar>(&self, lambda: T, r1: &[T], r2: &[T], out: &mut Vec<T>) {
+    /// `out = lambda M r2 + R_q r1` (free-indexed), the right-hand side of `G x2`;
+    /// with held sticking, then one entry per contact point: `-lambda r3 - dg/dq r1`
+    /// for a held one, and the solution `x3 = -r3` of a parked one (`g = F`).
+    fn reduced_rhs<T: Scalar>(&self, lambda: T, r1: &[T], r2: &[T], r3: &[T], out: &mut Vec<T>) {
         let nf = self.nf;
         let nbf = self.body.len();
         out.clear();
-        out.resize(nf, T::ZERO);
+        out.resize(nf + r3.len(), T::ZERO);
+        if !self.held.is_empty() {
+            let np = self.np;
+            for (p, held) in self.held.iter().enumerate() {
+                out[nf + p] = match held {
+                    None => -r3[p],
+                    Some(_) => {
+                        let mut s = -(lambda * r3[p]);
+                        for (j, &x) in r1.iter().enumerate() {
+                            let d = self.gy[j * np + p];
+                            if d != 0.0 {
+                                s -= x * d;
+                            }
+                        }
+                        s
+                    }
+                };
+            }
+        }
         // R_q r1 by columns: a bristle's column touches its own rows and the body's
         for &(f0, n) in &self.bristles {
             for j in f0..f0 + n {
@@ -370,32 +456,40 @@ impl BlockIteration {
         let mut xb = std::mem::take(&mut lu.xb);
         xb.clear();
         xb.extend(self.body.iter().map(|&a| lu.rhs[a]));
-        for (k, &(f0, n)) in self.bristles.iter().enumerate() {
-            let yk = &mut lu.rhs[f0..f0 + n];
-            lu_solve_factored(&lu.gkk[k], n, &lu.piv[k], yk);
+        let mut yk = std::mem::take(&mut lu.yk);
+        for k in 0..self.bristles.len() {
+            let idx = &lu.idx[k];
+            let m = idx.len();
+            yk.clear();
+            yk.extend(idx.iter().map(|&i| lu.rhs[i]));
+            lu_solve_factored(&lu.gkk[k], m, &lu.piv[k], &mut yk);
+            for (&i, &v) in idx.iter().zip(yk.iter()) {
+                lu.rhs[i] = v;
+            }
             let gbk = &lu.gbk[k];
             for r in 0..nbf {
                 let mut s = T::ZERO;
-                for j in 0..n {
-                    s += gbk[r * n + j] * yk[j];
+                for j in 0..m {
+                    s += gbk[r * m + j] * yk[j];
                 }
                 xb[r] -= s;
             }
         }
+        lu.yk = yk;
         if nbf > 0 {
             lu_solve_factored(&lu.schur, nbf, &lu.schur_piv, &mut xb);
         }
         for (r, &a) in self.body.iter().enumerate() {
             lu.rhs[a] = xb[r];
         }
-        for (k, &(f0, n)) in self.bristles.iter().enumerate() {
+        for k in 0..self.bristles.len() {
             let xkb = &lu.xkb[k];
-            for i in 0..n {
+            for (i, &ri) in lu.idx[k].iter().enumerate() {
                 let mut s = T::ZERO;
                 for c in 0..nbf {
                     s += xkb[i * nbf + c] * xb[c];
                 }
-                lu.rhs[f0 + i] -= s;
+                lu.rhs[ri] -= s;
             }
         }
         lu.xb = xb;
@@ -406,14 +500,16 @@ impl BlockIteration {
         let nf = self.nf;
         let mut lu = std::mem::take(&mut self.real);
         let lambda = lu.lambda;
-        let (r1, r2) = x.split_at_mut(nf);
-        self.reduced_rhs(lambda, r1, r2, &mut lu.rhs);
+        let (r1, rest) = x.split_at_mut(nf);
+        let (r2, r3) = rest.split_at_mut(nf);
+        self.reduced_rhs(lambda, r1, r2, r3, &mut lu.rhs);
         self.solve_g(&mut lu);
         let inv = 1.0 / lambda;
         for ((a, b), x2) in r1.iter_mut().zip(r2.iter_mut()).zip(&lu.rhs) {
             *a = (*a + x2) * inv;
             *b = *x2;
         }
+        r3.copy_from_slice(&lu.rhs[nf..]);
         self.real = lu;
     }
 
@@ -425,7 +521,7 @@ impl BlockIteration {
         let mut r = std::mem::take(&mut self.cr);
         r.clear();
         r.extend(re.iter().zip(im.iter()).map(|(a, b)| c64::new(*a, *b)));
-        self.reduced_rhs(lambda, &r[..nf], &r[nf..], &mut lu.rhs);
+        self.reduced_rhs(lambda, &r[..nf], &r[nf..2 * nf], &r[2 * nf..], &mut lu.rhs);
         self.solve_g(&mut lu);
         let inv = lambda.inv();
         for i in 0..nf {
@@ -435,6 +531,10 @@ impl BlockIteration {
             im[i] = x1.im;
             re[nf + i] = x2.re;
             im[nf + i] = x2.im;
+        }
+        for (i, x3) in lu.rhs[nf..].iter().enumerate() {
+            re[2 * nf + i] = x3.re;
+            im[2 * nf + i] = x3.im;
         }
         self.complex = lu;
         self.cr = r;
@@ -486,6 +586,181 @@ mod tests {
         for n in [5, 10, 20] {
             check(n, 0.0);
             check(n, c64::new(0.0, 0.3));
+        }
+    }
+
+    /// Held sticking: the block elimination with friction unknowns in the bristle
+    /// blocks solves the first-order DAE iteration system `(lambda M_dae - J) x = b`
+    /// (`M_dae = diag(I, I, 0)`, `J = [[0, I, 0], [A, B, C], [g_q, g_v, g_F]]` with
+    /// `M (A, B, C) = (R_q, R_v, R_F)`) to round-off, against a dense solve of that
+    /// system assembled independently from the same blocks (random, with the
+    /// structure's zeros: a bristle's rows and columns touch only its own links and
+    /// the body), for held and parked points, real and complex lambda.
+    #[test]
+    fn friction_unknowns_solve_the_dense_dae_system() {
+        let mut state = 987654321u64;
+        let mut rnd = move || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        // 2 body coordinates (free 0, 1), bristles of 3 and 2 links (free 2..5, 5..7);
+        // contact points: 2 corner points, then 3 and 2 bristle points
+        let (nb, links) = (2usize, [3usize, 2]);
+        let nf = nb + links.iter().sum::<usize>();
+        let np = 2 + links.iter().sum::<usize>();
+        let held: Vec<Option<usize>> = [false, false, true, false, true, true, false]
+            .iter()
+            .enumerate()
+            .map(|(p, &h)| h.then_some(p))
+            .collect();
+        let bristles = vec![(2usize, 3usize), (5, 2)];
+        let points = vec![(2usize, 3usize), (5, 2)];
+        let owner = |i: usize| {
+            bristles
+                .iter()
+                .position(|&(f0, n)| (f0..f0 + n).contains(&i))
+        };
+        let point_owner = |p: usize| points.iter().position(|&(p0, n)| (p0..p0 + n).contains(&p));
+        // a symmetric positive definite mass matrix with the arrow structure
+        let mut m = vec![0.0; nf * nf];
+        for i in 0..nf {
+            for j in 0..=i {
+                let coupled = owner(i).is_none() || owner(j).is_none() || owner(i) == owner(j);
+                if coupled {
+                    let v = if i == j {
+                        4.0 + rnd().abs()
+                    } else {
+                        0.3 * rnd()
+                    };
+                    m[i * nf + j] = v;
+                    m[j * nf + i] = v;
+                }
+            }
+        }
+        let structural =
+            |i: usize, j: usize| owner(i).is_none() || owner(j).is_none() || owner(i) == owner(j);
+        let mut r = vec![0.0; nf * 2 * nf];
+        for c in 0..2 * nf {
+            for i in 0..nf {
+                if structural(i, c % nf) {
+                    r[c * nf + i] = rnd();
+                }
+            }
+        }
+        let mut gy = vec![0.0; 2 * nf * np];
+        let mut rf = vec![0.0; nf * np];
+        let mut gf = vec![1.0; np];
+        for p in 0..np {
+            if held[p].is_none() {
+                continue;
+            }
+            let k = point_owner(p);
+            for j in 0..nf {
+                if owner(j).is_none() || owner(j) == k {
+                    gy[j * np + p] = rnd();
+                    gy[(nf + j) * np + p] = rnd();
+                    rf[p * nf + j] = rnd();
+                }
+            }
+            gf[p] = 1e-3 * (1.0 + rnd().abs());
+        }
+        let body = vec![0usize, 1];
+        let mass = MassBlocks {
+            mbb: (0..nb * nb).map(|x| m[(x / nb) * nf + x % nb]).collect(),
+            mkk: bristles
+                .iter()
+                .map(|&(f0, n)| {
+                    (0..n * n)
+                        .map(|x| m[(f0 + x / n) * nf + f0 + x % n])
+                        .collect()
+                })
+                .collect(),
+            mkb: bristles
+                .iter()
+                .map(|&(f0, n)| {
+                    (0..n * nb)
+                        .map(|x| m[(f0 + x / nb) * nf + x % nb])
+                        .collect()
+                })
+                .collect(),
+        };
+        let mut it = BlockIteration {
+            nf,
+            body,
+            bristles: bristles.clone(),
+            mass,
+            r: r.clone(),
+            held: held.clone(),
+            gy: gy.clone(),
+            rf: rf.clone(),
+            gf: gf.clone(),
+            points,
+            np,
+            ..Default::default()
+        };
+        // the dense first-order Jacobian: M^-1 by solving with the dense M
+        let n = 2 * nf + np;
+        let minv_cols = |col: &dyn Fn(usize) -> f64| -> Vec<f64> {
+            let mut a = m.clone();
+            let mut piv = Vec::new();
+            assert!(lu_factor(&mut a, nf, &mut piv));
+            let mut b: Vec<f64> = (0..nf).map(col).collect();
+            lu_solve_factored(&a, nf, &piv, &mut b);
+            b
+        };
+        let mut jac = vec![0.0; n * n];
+        for i in 0..nf {
+            jac[i * n + nf + i] = 1.0;
+        }
+        for c in 0..2 * nf {
+            let x = minv_cols(&|i| r[c * nf + i]);
+            for i in 0..nf {
+                jac[(nf + i) * n + c] = x[i];
+            }
+        }
+        for p in 0..np {
+            let x = minv_cols(&|i| rf[p * nf + i]);
+            for i in 0..nf {
+                jac[(nf + i) * n + 2 * nf + p] = x[i];
+            }
+            for c in 0..2 * nf {
+                jac[(2 * nf + p) * n + c] = gy[c * np + p];
+            }
+            jac[(2 * nf + p) * n + 2 * nf + p] = gf[p];
+        }
+        let (fac1, lambda) = (3.7, c64::new(2.7, 3.1));
+        assert!(it.decompose(fac1, lambda));
+        let b: Vec<f64> = (0..n).map(|_| rnd()).collect();
+        let bi: Vec<f64> = (0..n).map(|_| rnd()).collect();
+        for (lam, imag) in [(c64::new(fac1, 0.0), false), (lambda, true)] {
+            let mut a: Vec<c64> = jac.iter().map(|v| c64::new(-v, 0.0)).collect();
+            for i in 0..2 * nf {
+                a[i * n + i] += lam;
+            }
+            let mut piv = Vec::new();
+            assert!(lu_factor(&mut a, n, &mut piv));
+            let mut want: Vec<c64> = (0..n)
+                .map(|i| c64::new(b[i], if imag { bi[i] } else { 0.0 }))
+                .collect();
+            lu_solve_factored(&a, n, &piv, &mut want);
+            let (mut re, mut im) = (b.clone(), bi.clone());
+            if imag {
+                it.solve_complex(&mut re, &mut im);
+            } else {
+                it.solve_real(&mut re);
+                im.fill(0.0);
+            }
+            for i in 0..n {
+                let e = (c64::new(re[i], im[i]) - want[i]).norm();
+                assert!(
+                    e < 1e-10 * (1.0 + want[i].norm()),
+                    "complex {imag}: state {i}: {} vs {}",
+                    c64::new(re[i], im[i]),
+                    want[i]
+                );
+            }
         }
     }
 

@@ -44,6 +44,15 @@ pub struct StructuredJacobian {
     cols: Vec<f64>,
     /// The bristle whose rows a column touches (None: a body column, all rows).
     owner: Vec<Option<usize>>,
+    /// Held sticking (the friction unknowns of [`Workspace::friction_unknowns_n`]):
+    /// the friction equations at the base point and at a perturbed one, and their
+    /// derivatives `dg/dy` over the `2 nf` state columns (column-major, one row per
+    /// contact point), `dr/dF` over the points (column-major, `nf` rows per point) and
+    /// `dg_p/dF_p` per point.
+    g0: Vec<f64>,
+    pub(crate) gy: Vec<f64>,
+    pub(crate) rf: Vec<f64>,
+    pub(crate) gf: Vec<f64>,
 }
 
 /// Forward-difference increment for a state value (as in the integrator).
@@ -58,6 +67,11 @@ impl StructuredJacobian {
         self.pert.modes.clear();
         self.pert.modes.extend_from_slice(modes);
         self.pert.corner_band = corner_band;
+    }
+
+    /// Whether contact point `p` is held (its friction the unknown) in the modes set.
+    pub(crate) fn holds(&self, p: usize) -> bool {
+        self.pert.holds(p, self.pert.modes.get(p).copied())
     }
 
     /// Fill rows `nf..2 nf` of the row-major `2 nf x 2 nf` Jacobian `jac` of the state
@@ -98,8 +112,92 @@ impl StructuredJacobian {
         acc: &[f64],
         it: &mut BlockIteration,
     ) {
+        let nf = model.n_free();
+        // the friction unknowns (held sticking), after the free state
+        self.pert.hold_sticking = y.len() > 2 * nf;
+        self.pert.friction_unknowns_n.clear();
+        self.pert
+            .friction_unknowns_n
+            .extend_from_slice(y.get(2 * nf..).unwrap_or(&[]));
         self.residual_columns(model, t, y, acc, Some(&mut it.mass));
         std::mem::swap(&mut self.cols, &mut it.r);
+        it.held.clear();
+        if self.pert.held() {
+            self.friction_columns(model, t);
+            let np = model.n_contact_points();
+            it.held
+                .extend((0..np).map(|p| if self.holds(p) { Some(p) } else { None }));
+            std::mem::swap(&mut self.gy, &mut it.gy);
+            std::mem::swap(&mut self.rf, &mut it.rf);
+            std::mem::swap(&mut self.gf, &mut it.gf);
+        }
+    }
+
+    /// Held sticking: `dr/dF` and `dg/dF` by differences in the friction unknowns
+    /// (point `i` of every bristle at once, as the link columns; the force enters the
+    /// residual linearly, so the increment is only a scale), after
+    /// [`Self::residual_columns`] at the same point (whose `q`, `qd`, base residual and
+    /// `dg/dy` it reuses).
+    fn friction_columns(&mut self, model: &Model, t: f64) {
+        let nf = model.n_free();
+        let nb = model.n_body();
+        let np = model.n_contact_points();
+        self.rf.clear();
+        self.rf.resize(nf * np, 0.0);
+        self.gf.clear();
+        self.gf.resize(np, 1.0);
+        let first = |k: usize| {
+            8 * model.segments.len()
+                + model.bristles[..k]
+                    .iter()
+                    .map(|b| b.chain.n_links)
+                    .sum::<usize>()
+        };
+        let starts: Vec<usize> = (0..model.bristles.len()).map(first).collect();
+        let colours = model
+            .bristles
+            .iter()
+            .map(|b| b.chain.n_links)
+            .max()
+            .unwrap_or(0);
+        for i in 0..colours {
+            let mut any = false;
+            let mut deltas = vec![0.0; model.bristles.len()];
+            for (k, br) in model.bristles.iter().enumerate() {
+                let p = starts[k] + i;
+                if br.chain.n_links > i && self.holds(p) {
+                    let f = self.pert.friction_unknowns_n[p];
+                    let delta = 1e-6 * f.abs().max(1e-3);
+                    self.pert.friction_unknowns_n[p] = f + delta;
+                    deltas[k] = delta;
+                    any = true;
+                }
+            }
+            if !any {
+                continue;
+            }
+            model.assemble(t, &self.q, &self.qd, &mut self.pert, true);
+            model.residual_parts(&self.pert, &self.qdd, &mut self.link1, &mut self.body1);
+            for (k, br) in model.bristles.iter().enumerate() {
+                let delta = deltas[k];
+                if delta == 0.0 {
+                    continue;
+                }
+                let p = starts[k] + i;
+                self.pert.friction_unknowns_n[p] -= delta;
+                let col = &mut self.rf[p * nf..(p + 1) * nf];
+                for &b in &model.free_body {
+                    let fb = model.free_of[b].unwrap();
+                    let at = (k + 1) * nb + b;
+                    col[fb] = (self.body1[at] - self.body0[at]) / delta;
+                }
+                let f0 = model.free_of[br.offset].unwrap();
+                for (jj, ii) in (br.offset..br.offset + br.chain.n_links).enumerate() {
+                    col[f0 + jj] = (self.link1[ii] - self.link0[ii]) / delta;
+                }
+                self.gf[p] = (self.pert.friction_residuals[p] - self.g0[p]) / delta;
+            }
+        }
     }
 
     /// `dr/dy` into `cols` (column-major, `nf` rows per column) and each column's
@@ -136,6 +234,19 @@ impl StructuredJacobian {
             model.mass_blocks(&self.pert, mass);
         }
         model.residual_parts(&self.pert, &self.qdd, &mut self.link0, &mut self.body0);
+        let np = self.pert.friction_residuals.len();
+        self.g0.clear();
+        self.g0.extend_from_slice(&self.pert.friction_residuals);
+        self.gy.clear();
+        self.gy.resize(np * ns, 0.0);
+        let first_point: Vec<usize> = model
+            .bristles
+            .iter()
+            .scan(8 * model.segments.len(), |at, b| {
+                *at += b.chain.n_links;
+                Some(*at - b.chain.n_links)
+            })
+            .collect();
 
         // dr/dy column by column (rows free-indexed), column-major in `cols`; entries
         // not written below are structural zeros (other bristles' rows)
@@ -171,6 +282,9 @@ impl StructuredJacobian {
                         let fi = model.free_of[i].unwrap();
                         cols[at(c, fi)] = (self.link1[i] - self.link0[i]) / delta;
                     }
+                }
+                for p in 0..np {
+                    self.gy[c * np + p] = (self.pert.friction_residuals[p] - self.g0[p]) / delta;
                 }
             }
             // link j of every bristle at once: bristle k's residual rows and its body
@@ -213,6 +327,12 @@ impl StructuredJacobian {
                     let f0 = model.free_of[br.offset].unwrap();
                     for (jj, ii) in (br.offset..br.offset + n).enumerate() {
                         cols[at(c, f0 + jj)] = (self.link1[ii] - self.link0[ii]) / delta;
+                    }
+                    if np > 0 {
+                        for p in first_point[k]..first_point[k] + n {
+                            self.gy[c * np + p] =
+                                (self.pert.friction_residuals[p] - self.g0[p]) / delta;
+                        }
                     }
                 }
             }

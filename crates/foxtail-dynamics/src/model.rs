@@ -299,6 +299,40 @@ pub struct Workspace {
     /// point's kink of sat is rounded ([`ContactLaw::forces_in_mode_banded`]; the
     /// integrator's [`KinkBand::corner`]).
     pub corner_band: f64,
+    /// Held sticking ([`Workspace::held`]): the friction force of every contact point
+    /// as an unknown, N, one per point in [`Model::contact_points`] order (the
+    /// integrator's algebraic states). Empty: eq. 2's friction from the slip speed.
+    pub friction_unknowns_n: Vec<f64>,
+    /// The algebraic equations of the friction unknowns, one per point, written by
+    /// [`Model::assemble`] when `friction_unknowns_n` is set: for a bristle point held
+    /// in [`foxtail_model::FrictionMode::Stick`], eq. 2's linear piece
+    /// F = -mu_k N v / gamma as `mu_k N v + gamma F = 0` (N m/s); for every other point
+    /// `F = 0` (its friction follows from its mode, the unknown is parked at zero).
+    pub friction_residuals: Vec<f64>,
+    /// Whether sticking bristle points take their friction from
+    /// `friction_unknowns_n` (which must then hold one value per contact point).
+    pub hold_sticking: bool,
+    /// The first bristle point in [`Model::contact_points`] order (the segments'
+    /// corners come first and are never held); set by [`Model::assemble`].
+    pub first_bristle_point: usize,
+}
+
+impl Workspace {
+    /// Whether the friction of sticking bristle points is held as an unknown.
+    #[inline]
+    pub fn held(&self) -> bool {
+        self.hold_sticking
+    }
+
+    /// Whether contact point `p` in mode `mode` takes its friction from the unknown:
+    /// a bristle point (joint or tip) pressing and sticking.
+    #[inline]
+    pub(crate) fn holds(&self, p: usize, mode: Option<ContactMode>) -> bool {
+        self.held()
+            && p >= self.first_bristle_point
+            && matches!(mode, Some(m) if m.normal == foxtail_model::NormalMode::Pressing
+                && m.friction == foxtail_model::FrictionMode::Stick)
+    }
 }
 
 /// Cholesky factors L (lower triangle, row-major) of `L` matrices of the same size,
@@ -746,6 +780,11 @@ impl Model {
         let g = self.gravity_m_s2;
         ws.f.clear();
         ws.f.resize(nc, 0.0);
+        ws.first_bristle_point = 8 * self.segments.len();
+        // parked unknowns: F = 0 (the held points' equations are written below)
+        ws.friction_residuals.clear();
+        ws.friction_residuals
+            .extend_from_slice(&ws.friction_unknowns_n);
         if positions {
             ws.mbb.clear();
             ws.mbb.resize(nb * nb, 0.0);
@@ -944,10 +983,29 @@ impl Model {
             };
             if self.contact_enabled {
                 if let Some(wall) = br.wall(lower, upper) {
-                    let mode = |i: usize| ws.modes.get(point + i).copied();
                     let band = ws.corner_band;
-                    let (normal, friction) =
-                        wall_contact(&br.contact, br.side, wall, tip, vtip, mode(n - 1), band);
+                    let law = &br.contact;
+                    // a held sticking point: its friction is the unknown F, and its
+                    // equation mu_k N v + gamma F = 0 is eq. 2's linear piece
+                    let held_friction =
+                        |unknowns: &[f64], residuals: &mut [f64], i: usize, normal: f64, v: f64| {
+                            let f = unknowns[point + i];
+                            residuals[point + i] =
+                                law.mu_k * normal * v + law.characteristic_velocity_m_s * f;
+                            f
+                        };
+                    let mode = ws.modes.get(point + n - 1).copied();
+                    let (normal, mut friction) =
+                        wall_contact(law, br.side, wall, tip, vtip, mode, band);
+                    if ws.holds(point + n - 1, mode) {
+                        friction = held_friction(
+                            &ws.friction_unknowns_n,
+                            &mut ws.friction_residuals,
+                            n - 1,
+                            normal,
+                            vtip[0],
+                        );
+                    }
                     fe = [friction, side * normal];
                     tipf.normal_force_n = normal;
                     tipf.friction_force_n = friction;
@@ -955,15 +1013,25 @@ impl Model {
                     // wall gets exactly zero, so runs where none touches are unchanged)
                     if self.joint_contact {
                         for i in 0..n - 1 {
-                            let (nj, fj) = wall_contact(
-                                &br.contact,
+                            let mode = ws.modes.get(point + i).copied();
+                            let (nj, mut fj) = wall_contact(
+                                law,
                                 br.side,
                                 wall,
                                 ws.ends[i],
                                 ws.vends[i],
-                                mode(i),
+                                mode,
                                 band,
                             );
+                            if ws.holds(point + i, mode) {
+                                fj = held_friction(
+                                    &ws.friction_unknowns_n,
+                                    &mut ws.friction_residuals,
+                                    i,
+                                    nj,
+                                    ws.vends[i][0],
+                                );
+                            }
                             ws.fends[i] = [fj, side * nj];
                         }
                     }

@@ -208,6 +208,20 @@ pub trait OdeSystem {
     /// and one turns negative where the system leaves it. After `lock_modes(t, y)`
     /// none may be negative at `(t, y)`.
     fn switching(&mut self, _t: f64, _y: &[f64], _g: &mut [f64]) {}
+    /// Number of *algebraic* states, the last ones of `y` (default 0). Their rows of
+    /// the system are `0 = f_i(t, y)` (a zero row of the mass matrix: the equations are
+    /// `M y' = f` with `M = diag(I, 0)`), as in RADAU5 with a mass matrix. They are
+    /// left out of the error estimate (they carry no error of their own: the
+    /// differential states they feed do) but kept in the Newton iteration's norm.
+    /// Needs [`OdeSystem::solves_iteration_matrices`], whose solves then handle
+    /// `fac1 M - J` (the algebraic rows are `-J`); a second-order system's
+    /// [`OdeSystem::second_order_half`] `m` then satisfies `2 m + n_alg = dim`.
+    fn n_algebraic(&self) -> usize {
+        0
+    }
+    /// Make the algebraic states consistent with the mode just chosen by
+    /// [`OdeSystem::lock_modes`] (called right after it, with the same `(t, y)`).
+    fn consistent_algebraic(&mut self, _t: f64, _y: &mut [f64]) {}
 }
 
 /// Settings of the Radau IIA integrator.
@@ -1160,11 +1174,23 @@ pub fn integrate<S: OdeSystem>(
     if let Err(e) = settings.validate(n) {
         return Err(early(e));
     }
+    let nalg = sys.n_algebraic();
+    if nalg > 0 && (nalg >= n || !sys.solves_iteration_matrices()) {
+        return Err(early(invalid(
+            "n_algebraic",
+            format!(
+                "{nalg} algebraic states of {n} need fewer than all states and a system \
+                 that solves its own iteration matrices"
+            ),
+        )));
+    }
+    // the differential states (the error estimate's)
+    let nd = n - nalg;
     if let Some(m) = sys.second_order_half() {
-        if 2 * m != n || m == 0 {
+        if 2 * m != nd || m == 0 {
             return Err(early(invalid(
                 "second_order_half",
-                format!("must be half the state dimension {n}, got {m}"),
+                format!("must be half the differential state dimension {nd}, got {m}"),
             )));
         }
     }
@@ -1209,6 +1235,7 @@ pub fn integrate<S: OdeSystem>(
     let mut g_new = vec![0.0; nsw];
     if nsw > 0 {
         sys.lock_modes(t, &y);
+        sys.consistent_algebraic(t, &mut y);
         sys.switching(t, &y, &mut g_old);
     }
     sys.rhs(t, &y, &mut w.fx);
@@ -1377,9 +1404,11 @@ pub fn integrate<S: OdeSystem>(
             stats.rhs_evals += 3;
             for i in 0..n {
                 let (a1, a2, a3) = (w.z1[i], w.z2[i], w.z3[i]);
-                let s2 = -w.f2[i];
-                let s3 = -w.f3[i];
-                w.z1[i] = TI11 * a1 + TI12 * a2 + TI13 * a3 - w.f1[i] * fac1;
+                // M z: zero on the algebraic rows
+                let mass = if i < nd { 1.0 } else { 0.0 };
+                let s2 = -w.f2[i] * mass;
+                let s3 = -w.f3[i] * mass;
+                w.z1[i] = TI11 * a1 + TI12 * a2 + TI13 * a3 - w.f1[i] * fac1 * mass;
                 w.z2[i] = TI21 * a1 + TI22 * a2 + TI23 * a3 + s2 * alphn - s3 * betan;
                 w.z3[i] = TI31 * a1 + TI32 * a2 + TI33 * a3 + s3 * alphn + s2 * betan;
             }
@@ -1458,12 +1487,17 @@ pub fn integrate<S: OdeSystem>(
         let hee2 = k.dd2 / h;
         let hee3 = k.dd3 / h;
         for i in 0..n {
-            let e = hee1 * w.z1[i] + hee2 * w.z2[i] + hee3 * w.z3[i];
+            // M e + f(y0): the algebraic rows have no mass
+            let e = if i < nd {
+                hee1 * w.z1[i] + hee2 * w.z2[i] + hee3 * w.z3[i]
+            } else {
+                0.0
+            };
             w.f2[i] = e;
             w.ftmp[i] = e + w.fx[i];
         }
         w.lin.solve_real_by(sys, &mut w.ftmp);
-        let mut err = error_norm(&w.ftmp, &w.scal);
+        let mut err = error_norm(&w.ftmp[..nd], &w.scal[..nd]);
         if err >= 1.0 && (first || reject) {
             for i in 0..n {
                 w.ytmp[i] = y[i] + w.ftmp[i];
@@ -1474,7 +1508,7 @@ pub fn integrate<S: OdeSystem>(
                 w.ftmp[i] = w.f1[i] + w.f2[i];
             }
             w.lin.solve_real_by(sys, &mut w.ftmp);
-            err = error_norm(&w.ftmp, &w.scal);
+            err = error_norm(&w.ftmp[..nd], &w.scal[..nd]);
         }
 
         let fac = SAFE.min(cfac / (newt + 2 * nit) as f64);
@@ -1573,6 +1607,7 @@ pub fn integrate<S: OdeSystem>(
                 t = te;
                 stats.events += 1;
                 sys.lock_modes(t, &y);
+                sys.consistent_algebraic(t, &mut y);
                 sys.switching(t, &y, &mut g_old);
                 w.update_scal(&y);
                 on_step(t, &y, &stats);

@@ -258,6 +258,14 @@ pub struct SimulationConfig {
     /// directly inside the steps (the same physics; for comparisons).
     #[serde(default = "yes")]
     pub contact_events: bool,
+    /// With `contact_events`: a sticking bristle point's friction force is an unknown
+    /// of the integrator (an algebraic state), with eq. 2's linear piece
+    /// F = -mu_k N v / gamma as its equation `mu_k N v + gamma F = 0`, instead of the
+    /// stiff damper mu_k N / gamma in the right-hand side (default true). The same
+    /// physics: only the Newton iteration sees the stuck tip differently (the friction
+    /// in the cone as a multiplier, the tip held to its creep speed).
+    #[serde(default = "yes")]
+    pub friction_unknowns: bool,
     /// Switch contact off (conservation tests).
     #[serde(default = "yes")]
     pub contact: bool,

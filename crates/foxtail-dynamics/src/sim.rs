@@ -61,6 +61,12 @@ pub struct RobotOde<'a> {
     pub initial_tip_states: Vec<TipState>,
     /// Each bristle tip's contact point index ([`Model::contact_points`] order).
     tip_points: Vec<usize>,
+    /// Hold a sticking bristle point's friction force as an algebraic state
+    /// ([`crate::scenario::SimulationConfig::friction_unknowns`]; needs
+    /// `contact_events` and the block iteration). Set before integrating.
+    pub friction_unknowns: bool,
+    /// Which points were held before the last [`OdeSystem::lock_modes`].
+    held_before: Vec<bool>,
 }
 
 /// A contact point whose friction switch (stick to slip or back) reverses within this
@@ -119,9 +125,11 @@ pub struct TipEvent {
 impl<'a> RobotOde<'a> {
     /// Wrap a model.
     pub fn new(model: &'a Model) -> Self {
+        let mut ws = Workspace::default();
+        ws.first_bristle_point = 8 * model.segments.len();
         RobotOde {
             model,
-            ws: Workspace::default(),
+            ws,
             acc: vec![0.0; model.n_free()],
             singular: false,
             structured_jacobian: true,
@@ -138,6 +146,8 @@ impl<'a> RobotOde<'a> {
             kin: KinematicsBuffers::default(),
             tip_events: Vec::new(),
             initial_tip_states: Vec::new(),
+            friction_unknowns: false,
+            held_before: Vec::new(),
             tip_points: model
                 .bristles
                 .iter()
@@ -185,9 +195,39 @@ impl<'a> RobotOde<'a> {
         }
     }
 
+    /// A held sticking point (its friction an algebraic state) stays on eq. 2's stick
+    /// piece while its friction unknown F is inside the cone: its friction mode is
+    /// chosen by sat = -F / (mu_k N), which its equation makes equal to v / gamma,
+    /// rather than by the slip speed itself (which the Newton iteration resolves only
+    /// to its rate tolerance, coarser than the kink band).
+    fn classify_held_by_their_force(&self, y: &[f64], new: &mut [ContactMode]) {
+        if !self.holds_friction() {
+            return;
+        }
+        let nf = self.model.n_free();
+        for (i, m) in new.iter_mut().enumerate() {
+            let (p, old) = (&self.points[i], self.modes[i]);
+            let Some(law) = p.law else { continue };
+            if !self.ws.holds(i, Some(old)) || m.normal != NormalMode::Pressing {
+                continue;
+            }
+            let normal = law.forces_in_mode(*m, p.d_m, p.d_rate_m_s, p.v_m_s).0;
+            if normal > 0.0 {
+                let v = -law.characteristic_velocity_m_s * y[2 * nf + i] / (law.mu_k * normal);
+                m.friction = law.classify(p.d_m, p.d_rate_m_s, v).friction;
+            }
+        }
+    }
+
     /// Accelerations at (t, y) into `acc`, the factorised mass matrix left in `ws`;
     /// false (and `singular` set) if the mass matrix is singular.
     fn accelerate(&mut self, t: f64, y: &[f64]) -> bool {
+        self.ws.hold_sticking = self.holds_friction();
+        if self.holds_friction() {
+            let nf = self.model.n_free();
+            self.ws.friction_unknowns_n.clear();
+            self.ws.friction_unknowns_n.extend_from_slice(&y[2 * nf..]);
+        }
         if !self.model.accelerations(t, y, &mut self.acc, &mut self.ws) {
             self.singular = true;
             self.last_t = f64::NAN;
@@ -197,6 +237,11 @@ impl<'a> RobotOde<'a> {
         self.last_y.clear();
         self.last_y.extend_from_slice(y);
         true
+    }
+
+    /// Whether the sticking points' friction forces are algebraic states.
+    fn holds_friction(&self) -> bool {
+        self.friction_unknowns && self.contact_events
     }
 
     /// Tip forces after evaluating the right-hand side at (t, y).
@@ -209,7 +254,15 @@ impl<'a> RobotOde<'a> {
 
 impl OdeSystem for RobotOde<'_> {
     fn dim(&self) -> usize {
-        2 * self.model.n_free()
+        2 * self.model.n_free() + self.n_algebraic()
+    }
+
+    fn n_algebraic(&self) -> usize {
+        if self.holds_friction() {
+            self.model.n_contact_points()
+        } else {
+            0
+        }
     }
 
     fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
@@ -220,6 +273,9 @@ impl OdeSystem for RobotOde<'_> {
         }
         dy[..nf].copy_from_slice(&y[nf..2 * nf]);
         dy[nf..2 * nf].copy_from_slice(&self.acc);
+        if self.holds_friction() {
+            dy[2 * nf..].copy_from_slice(&self.ws.friction_residuals);
+        }
     }
 
     fn jacobian(&mut self, t: f64, y: &[f64], jac: &mut [f64]) -> bool {
@@ -285,6 +341,7 @@ impl OdeSystem for RobotOde<'_> {
             .contact_points(t, y, &mut self.kin, &mut self.points);
         let mut new: Vec<ContactMode> = self.points.iter().map(|p| p.classify()).collect();
         if self.modes.len() == new.len() {
+            self.classify_held_by_their_force(y, &mut new);
             self.catch_corner_riders(t, &mut new);
         } else {
             self.last_switch = vec![None; new.len()];
@@ -307,6 +364,15 @@ impl OdeSystem for RobotOde<'_> {
                 }
             }
         }
+        self.ws.hold_sticking = self.holds_friction();
+        self.held_before.clear();
+        let ws = &self.ws;
+        self.held_before.extend(
+            ws.modes
+                .iter()
+                .enumerate()
+                .map(|(i, m)| ws.holds(i, Some(*m))),
+        );
         self.ws.modes.clone_from(&new);
         self.ws.corner_band = self.kink_band.corner;
         self.sj.set_modes(&new, self.ws.corner_band);
@@ -319,8 +385,39 @@ impl OdeSystem for RobotOde<'_> {
         self.model
             .contact_points(t, y, &mut self.kin, &mut self.points);
         let per = foxtail_model::contact::SWITCHING_PER_POINT;
+        let nf = self.model.n_free();
         for (i, (p, m)) in self.points.iter().zip(&self.modes).enumerate() {
+            let mut p = *p;
+            if let (true, Some(law)) = (self.ws.holds(i, Some(*m)), p.law) {
+                // a held point leaves the stick piece where its friction unknown leaves
+                // the cone: sat = -F / (mu_k N) = +-1 (eq. 2's v / gamma on its piece)
+                let normal = law.forces_in_mode(*m, p.d_m, p.d_rate_m_s, p.v_m_s).0;
+                if normal > 0.0 {
+                    p.v_m_s =
+                        -law.characteristic_velocity_m_s * y[2 * nf + i] / (law.mu_k * normal);
+                }
+            }
             g[per * i..per * (i + 1)].copy_from_slice(&p.switching(*m, self.kink_band));
+        }
+    }
+
+    fn consistent_algebraic(&mut self, _t: f64, y: &mut [f64]) {
+        if !self.holds_friction() {
+            return;
+        }
+        // a point that stays held keeps its unknown (a state of the run); one that
+        // starts sticking takes eq. 2's stick force at its slip speed (continuous at
+        // the switch), so its equation holds exactly; the others are parked at zero
+        let nf = self.model.n_free();
+        for (i, (p, m)) in self.points.iter().zip(&self.modes).enumerate() {
+            let f = &mut y[2 * nf + i];
+            if !self.ws.holds(i, Some(*m)) {
+                *f = 0.0;
+            } else if !self.held_before.get(i).copied().unwrap_or(false) {
+                *f = p.law.map_or(0.0, |law| {
+                    law.forces_in_mode(*m, p.d_m, p.d_rate_m_s, p.v_m_s).1
+                });
+            }
         }
     }
 }
@@ -509,7 +606,7 @@ pub fn simulate(
     mut progress: impl FnMut(f64),
 ) -> Run {
     let start = Instant::now();
-    let settings = radau_settings(model, sim);
+    let mut settings = radau_settings(model, sim);
     let n_samples = (sim.duration_s / sim.sample_interval_s).floor() as usize;
     let times: Vec<f64> = (0..=n_samples)
         .map(|i| i as f64 * sim.sample_interval_s)
@@ -517,6 +614,13 @@ pub fn simulate(
         .collect();
     let mut ode = RobotOde::new(model);
     ode.contact_events = sim.contact_events;
+    ode.friction_unknowns = sim.friction_unknowns;
+    let nf = model.n_free();
+    // the friction unknowns (held sticking) after the free state, with an absolute
+    // tolerance of a nanonewton (tips carry 1e-4 to 1e-1 N)
+    let mut y_start = y0[..(2 * nf).min(y0.len())].to_vec();
+    y_start.resize(ode.dim(), 0.0);
+    settings.atol.resize(ode.dim(), FRICTION_ATOL_N);
     // a held piece may run past a kink by the integrator's own relative error in
     // friction (rtol mu_k N) and by the force of a position-tolerance-deep contact
     // in normal force, before leaving it is an event
@@ -537,7 +641,7 @@ pub fn simulate(
     let result = integrate(
         &mut ode,
         0.0,
-        y0,
+        &y_start,
         sim.duration_s,
         &times,
         &settings,
@@ -546,6 +650,7 @@ pub fn simulate(
                 interrupted = true;
                 return Control::Stop;
             }
+            let y = &y[..2 * nf];
             let tips = probe.tips_at(t, y);
             states.push(y.to_vec());
             let segs = model.segment_states(t, y);
@@ -602,7 +707,7 @@ pub fn simulate(
         Ok(sol) => Run {
             samples,
             states,
-            y_end: sol.y,
+            y_end: sol.y[..2 * nf].to_vec(),
             report: RunReport::from_stats(
                 &sol.stats,
                 wall,
@@ -627,7 +732,7 @@ pub fn simulate(
             Run {
                 samples,
                 states,
-                y_end: f.y.clone(),
+                y_end: f.y[..2 * nf.min(f.y.len() / 2)].to_vec(),
                 report: RunReport::from_stats(&f.stats, wall, f.t, err.to_string()),
                 error: Some(err),
                 tip_events,
@@ -646,6 +751,9 @@ pub fn initial_state(model: &Model, q0: &[f64]) -> Vec<f64> {
     }
     y
 }
+
+/// Absolute tolerance of the friction unknowns (held sticking), N.
+const FRICTION_ATOL_N: f64 = 1e-9;
 
 /// The reference (root) segment's x at time `t_s`, m, linearly interpolated between
 /// samples; None outside the sampled interval.
