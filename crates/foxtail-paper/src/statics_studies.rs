@@ -74,7 +74,9 @@ pub fn cantilever(
                 normal_force_n: p / 2f64.sqrt(),
             },
             TangentialMode::Ratio(-1.0),
-        );
+        )
+        // a cantilever in free space: no wall for its joints to meet
+        .with_joint_wall_contact(false);
         let mut z = vec![setup.geometry.theta_ref_rad; n];
         let mut ws = NewtonWorkspace::default();
         let rep = newton_solve(&sys, &mut z, &mut ws, &settings);

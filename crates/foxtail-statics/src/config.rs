@@ -50,6 +50,9 @@ pub struct StaticsConfig {
     pub stick_stiffness_n_per_m: Option<f64>,
     /// Bisection tolerance for critical points, mm. Default 0.001.
     pub critical_tolerance_mm: Option<f64>,
+    /// Whether the joints between links touch the ground too (the dynamics'
+    /// `simulation.joint_wall_contact`). Default true.
+    pub joint_wall_contact: Option<bool>,
 }
 
 /// A loaded, validated config.
@@ -248,6 +251,9 @@ pub fn load_config(source: ConfigSource, sets: &[String]) -> Result<LoadedConfig
         }
         settings.critical_tolerance_m = t * 1e-3;
     }
+    if let Some(on) = statics.joint_wall_contact {
+        settings.joint_wall_contact = on;
+    }
     let ground = match statics.ground.as_deref() {
         None | Some("penalty") => Ground::Penalty,
         Some("rigid") => Ground::Rigid,
@@ -283,6 +289,13 @@ mod tests {
         .unwrap();
         assert_eq!(c.setup.contact.mu_k, 0.3);
         assert_eq!(c.ground, Ground::Rigid);
+        assert!(c.settings.joint_wall_contact);
+        let c = load_config(
+            ConfigSource::Table1,
+            &sets(&["statics.joint_wall_contact=false"]),
+        )
+        .unwrap();
+        assert!(!c.settings.joint_wall_contact);
     }
 
     #[test]

@@ -16,7 +16,7 @@ use crate::linalg::{eigenvalues, symmetric_eigenvalues};
 use crate::newton::{
     newton_solve, newton_solve_until, NewtonReport, NewtonSettings, NewtonWorkspace,
 };
-use crate::system::{EquilibriumSystem, NormalMode, TangentialMode};
+use crate::system::{EquilibriumSystem, NormalMode, TangentialMode, TipState};
 
 /// The three tip-load cases of MODEL.md.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
@@ -110,6 +110,12 @@ pub struct Stability {
 }
 
 /// One static equilibrium.
+///
+/// With joint wall contact ([`crate::StaticsSettings::joint_wall_contact`]) the
+/// joints between links may carry part of the load; `normal_force_n` and
+/// `friction_force_n` stay the tip's and the joints' totals are reported beside
+/// them. The body-level quantity is the sum ([`Equilibrium::total_normal_force_n`]):
+/// it is what the force ratio uses.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Equilibrium {
     /// Load case.
@@ -136,12 +142,26 @@ pub struct Equilibrium {
     pub iterations: usize,
     /// Final scaled residual.
     pub residual: f64,
+    /// Total normal force on the joints between links, N (0 where none touches, and
+    /// without joint contact).
+    pub joint_normal_force_n: f64,
+    /// Total tangential force on the joints between links, N (+x forward): sigma
+    /// times their normal force when sliding, 0 while the tip sticks.
+    pub joint_friction_force_n: f64,
     /// How deep the deepest joint between links (tip excluded, root included) is
-    /// inside the wall, m;
-    /// negative: every joint is clear by at least that much. The statics lets only
-    /// the tip touch the wall, so a positive value flags a shape whose joints the
-    /// dynamics' joint contact (`simulation.joint_wall_contact`) would push back.
+    /// inside the wall, m; negative: every joint is clear by at least that much.
+    /// With joint contact a touching joint is pushed back by its penalty spring, so
+    /// this is at most its normal force / K_G; without it (the paper's tip-only
+    /// statics) a positive value flags a shape whose joints pass through the wall.
     pub deepest_joint_penetration_m: f64,
+}
+
+impl Equilibrium {
+    /// Normal force of every contact point, tip and joints, N: what the wall
+    /// carries and the body feels (the tip's alone where no joint touches).
+    pub fn total_normal_force_n(&self) -> f64 {
+        self.normal_force_n + self.joint_normal_force_n
+    }
 }
 
 /// Tangent stiffness dR/dtheta (row-major n x n) at a shape carrying normal force
@@ -185,14 +205,29 @@ pub fn stability(
 ) -> Stability {
     let n = theta.len();
     let kscale = setup.linkage.k_else_n_m_per_rad;
-    let k_contact = match ground {
-        Ground::Penalty => setup.contact.stiffness_n_per_m,
-        Ground::Rigid => 1e4 * kscale / setup.linkage.link_length_m.powi(2),
-    };
+    let k_contact = contact_stiffness_for_stability(setup, ground);
     let k = tangent_stiffness(setup, theta, normal_n, ratio, k_contact);
+    judge_stability(&k, n, kscale, ratio == 0.0 || normal_n <= 0.0)
+}
+
+/// The stiffness `ratio` of a ground's contact spring in [`stability`]: K_G, or on
+/// the rigid ground a stiff spring standing in for the constraint.
+fn contact_stiffness_for_stability(setup: &BristleSetup, ground: Ground) -> f64 {
+    match ground {
+        Ground::Penalty => setup.contact.stiffness_n_per_m,
+        Ground::Rigid => {
+            1e4 * setup.linkage.k_else_n_m_per_rad / setup.linkage.link_length_m.powi(2)
+        }
+    }
+}
+
+/// The verdict from a tangent stiffness `k` (row-major n x n): symmetric (a
+/// conservative load) by the Hessian's eigenvalues, else by the real parts of the
+/// unsymmetric matrix's eigenvalues.
+fn judge_stability(k: &[f64], n: usize, kscale: f64, symmetric: bool) -> Stability {
     let tol = 1e-9;
-    if ratio == 0.0 || normal_n <= 0.0 {
-        let min = symmetric_eigenvalues(&k, n)
+    if symmetric {
+        let min = symmetric_eigenvalues(k, n)
             .map(|v| v[0] / kscale)
             .unwrap_or(f64::NAN);
         Stability {
@@ -201,7 +236,7 @@ pub fn stability(
             min_eigenvalue_scaled: min,
         }
     } else {
-        let min = eigenvalues(&k, n)
+        let min = eigenvalues(k, n)
             .map(|v| v.iter().fold(f64::INFINITY, |m, (re, _)| m.min(*re)) / kscale)
             .unwrap_or(f64::NAN);
         Stability {
@@ -244,11 +279,42 @@ pub fn build_equilibrium(
         tip_y_m: body + tip.tip_dy_m,
         body_height_m: body,
         energy_j: sys.energy_j(theta, &tip),
-        stability: stability(sys.setup, ground, theta, tip.normal_force_n, ratio),
+        stability: equilibrium_stability(sys, ground, theta, &tip, ratio),
         iterations: report.iterations,
         residual: report.residual,
+        joint_normal_force_n: tip.joint_normal_force_n,
+        joint_friction_force_n: tip.joint_friction_force_n,
         deepest_joint_penetration_m: deepest_joint_penetration_m(sys.setup, theta, body),
     }
+}
+
+/// [`stability`] of a state of `sys`, with the touching joints' contact terms in the
+/// tangent stiffness. Their friction (sigma N_j when sliding) is circulatory like
+/// the tip's, so it too calls for the unsymmetric criterion. Where no joint
+/// touches this is [`stability`] exactly.
+fn equilibrium_stability(
+    sys: &EquilibriumSystem,
+    ground: Ground,
+    theta: &[f64],
+    tip: &TipState,
+    ratio: f64,
+) -> Stability {
+    if tip.joint_normal_force_n <= 0.0 {
+        return stability(sys.setup, ground, theta, tip.normal_force_n, ratio);
+    }
+    let setup = sys.setup;
+    let n = theta.len();
+    let k_contact = contact_stiffness_for_stability(setup, ground);
+    let mut k = tangent_stiffness(setup, theta, tip.normal_force_n, ratio, k_contact);
+    sys.add_joint_tangent_stiffness(theta, &mut k);
+    let tip_symmetric = ratio == 0.0 || tip.normal_force_n <= 0.0;
+    let joints_symmetric = sys.joint_ratio() == 0.0;
+    judge_stability(
+        &k,
+        n,
+        setup.linkage.k_else_n_m_per_rad,
+        tip_symmetric && joints_symmetric,
+    )
 }
 
 /// The deepest penetration of any joint between links (the tip excluded, the root
@@ -303,6 +369,7 @@ pub fn branch_search(
     extra_starts: &[&[f64]],
     settings: &NewtonSettings,
     distinct_tolerance_rad: f64,
+    joint_wall_contact: bool,
     ws: &mut NewtonWorkspace,
 ) -> Vec<Equilibrium> {
     let mut found = Vec::new();
@@ -319,6 +386,7 @@ pub fn branch_search(
         starts,
         settings,
         distinct_tolerance_rad,
+        joint_wall_contact,
         ws,
         &mut found,
     );
@@ -336,6 +404,7 @@ pub fn extend_branch_search<'s>(
     starts: impl IntoIterator<Item = &'s [f64]>,
     settings: &NewtonSettings,
     distinct_tolerance_rad: f64,
+    joint_wall_contact: bool,
     ws: &mut NewtonWorkspace,
     found: &mut Vec<Equilibrium>,
 ) {
@@ -345,7 +414,8 @@ pub fn extend_branch_search<'s>(
         setup,
         ground.normal_mode(body_height_m),
         TangentialMode::Ratio(ratio),
-    );
+    )
+    .with_joint_wall_contact(joint_wall_contact);
     let mut z = vec![0.0; sys.dim()];
     for start in starts {
         z[..n].copy_from_slice(&start[..n]);
@@ -385,7 +455,9 @@ pub fn extend_branch_search<'s>(
     found.sort_by(|a, b| a.energy_j.total_cmp(&b.energy_j));
 }
 
-/// Solve one equilibrium from a start shape.
+/// Solve one equilibrium from a start shape, the joints touching the ground when
+/// `joint_wall_contact` is set.
+#[allow(clippy::too_many_arguments)]
 pub fn solve_equilibrium(
     setup: &BristleSetup,
     ground: Ground,
@@ -393,6 +465,7 @@ pub fn solve_equilibrium(
     case: LoadCase,
     start: &[f64],
     settings: &NewtonSettings,
+    joint_wall_contact: bool,
     ws: &mut NewtonWorkspace,
 ) -> Result<Equilibrium, crate::StaticsError> {
     let n = setup.linkage.n_links;
@@ -401,7 +474,8 @@ pub fn solve_equilibrium(
         setup,
         ground.normal_mode(body_height_m),
         TangentialMode::Ratio(ratio),
-    );
+    )
+    .with_joint_wall_contact(joint_wall_contact);
     let mut z = vec![1e-3; sys.dim()];
     z[..n].copy_from_slice(&start[..n]);
     let rep = newton_solve(&sys, &mut z, ws, settings);

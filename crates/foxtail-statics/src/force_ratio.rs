@@ -27,7 +27,10 @@ pub struct ForceRatioReport {
     pub forward: SlidePath,
     /// Path to backward sliding.
     pub backward: SlidePath,
-    /// N_backward / N_forward, when both slide in contact.
+    /// N_backward / N_forward, when both slide in contact. N is each sliding
+    /// state's total normal force, tip and joints ([`SlidePath::normal_force_n`]):
+    /// the vertical force the body feels, which the force ratio compares (MODEL.md).
+    /// Where no joint touches it is the tip's alone, as in the paper.
     pub force_ratio: Option<f64>,
 }
 
@@ -94,6 +97,7 @@ pub fn neutral_equilibrium(
             LoadCase::Neutral,
             s,
             &settings.newton,
+            settings.joint_wall_contact,
             ws,
         ) {
             Ok(e) if e.stability.stable => return Ok(e),
@@ -108,6 +112,7 @@ pub fn neutral_equilibrium(
             tip_dx_m: 0.0,
             stick_n_per_m: 0.0,
             rigid: false,
+            joint_wall_contact: settings.joint_wall_contact,
         },
     };
     let mut theta = touching.clone();
@@ -119,6 +124,7 @@ pub fn neutral_equilibrium(
         LoadCase::Neutral,
         &theta,
         &settings.newton,
+        settings.joint_wall_contact,
         ws,
     )
     .map_err(|e| last_err.unwrap_or(e))
@@ -231,6 +237,7 @@ pub fn equilibrium_report(
                 &[],
                 &search,
                 settings.distinct_tolerance_rad,
+                settings.joint_wall_contact,
                 ws,
             )
         })
@@ -261,6 +268,7 @@ pub fn equilibrium_report(
             own.map(|e| e.angles_rad.as_slice()),
             &search,
             settings.distinct_tolerance_rad,
+            settings.joint_wall_contact,
             ws,
             found,
         )
@@ -310,7 +318,8 @@ pub fn reference_height_m(
         setup,
         NormalMode::Dead { normal_force_n },
         TangentialMode::Ratio(0.0),
-    );
+    )
+    .with_joint_wall_contact(settings.joint_wall_contact);
     let mut z = vec![setup.geometry.theta_ref_rad; n];
     let rep = newton_solve(&sys, &mut z, ws, &settings.newton);
     if !rep.converged {

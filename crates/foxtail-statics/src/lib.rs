@@ -76,6 +76,11 @@ pub struct StaticsSettings {
     pub distinct_tolerance_rad: f64,
     /// Bracket width at which critical-point bisection stops, m. Default 1e-6 (0.001 mm).
     pub critical_tolerance_m: f64,
+    /// Whether the joints between links touch the ground through the tip's contact
+    /// law (MODEL.md "Contact"; the dynamics' `simulation.joint_wall_contact`), as
+    /// described in [`system`]. Default true; false gives the paper's tip-only
+    /// statics, bit for bit.
+    pub joint_wall_contact: bool,
 }
 
 impl Default for StaticsSettings {
@@ -93,6 +98,7 @@ impl Default for StaticsSettings {
             stick_stiffness_n_per_m: 1e6,
             distinct_tolerance_rad: 1e-5,
             critical_tolerance_m: 1e-6,
+            joint_wall_contact: true,
         }
     }
 }

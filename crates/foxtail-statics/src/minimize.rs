@@ -6,8 +6,10 @@
 //!   Pi(theta) = U(theta) - P (sigma x_E(theta) + y_E(theta));
 //! - the sticking tip on the compliant ground, regularised by a stiff tangential
 //!   spring: E(theta) = U + K_G/2 max(d,0)^2 + K_s/2 (x_E - X)^2 (rigid ground:
-//!   K_s/2 d^2 in place of the contact term). Its minima are the shapes a stuck
-//!   bristle snaps to when its branch ends.
+//!   K_s/2 d^2 in place of the contact term), plus, with joint wall contact, the
+//!   joints' contact springs sum_j K_G/2 max(d_j,0)^2 on either ground (the joints
+//!   of a stuck bristle are frictionless, [`crate::system`]). Its minima are the
+//!   shapes a stuck bristle snaps to when its branch ends.
 //!
 //! The minimiser is a modified Newton method: the Hessian is shifted by tau I until
 //! its Cholesky factorisation exists (so every step descends), with an Armijo
@@ -41,6 +43,8 @@ pub enum EnergyKind {
         /// Rigid ground (bilateral normal spring of the same stiffness) or the
         /// compliant contact law.
         rigid: bool,
+        /// Whether the joints between links touch the ground (the compliant law).
+        joint_wall_contact: bool,
     },
 }
 
@@ -83,6 +87,7 @@ impl Energy<'_> {
                 tip_dx_m,
                 stick_n_per_m: ks,
                 rigid,
+                joint_wall_contact,
             } => {
                 let d = s.ground_height_m - (body_height_m + dy);
                 let (kd, active) = if rigid {
@@ -113,10 +118,49 @@ impl Energy<'_> {
                         }
                     }
                 }
+                if joint_wall_contact {
+                    e += add_joint_contact(s, &trig, body_height_m, grad, hess);
+                }
             }
         }
         e
     }
+}
+
+/// The joints' contact springs sum_j K_G/2 max(d_j,0)^2 for a root at `y_b`, the
+/// joints' penetrations d_j = y_G - y_B + l sum_{k<=j} cos theta_k (j = 1..n-1):
+/// their gradient and Hessian are added to `grad` and `hess`, their energy (J) is
+/// returned. `trig` holds (sin, cos) of every angle.
+fn add_joint_contact(
+    s: &BristleSetup,
+    trig: &[(f64, f64)],
+    y_b: f64,
+    grad: &mut [f64],
+    hess: &mut [f64],
+) -> f64 {
+    let n = trig.len();
+    let l = s.linkage.link_length_m;
+    let mut e = 0.0;
+    let mut cum_c = 0.0;
+    for j in 0..n.saturating_sub(1) {
+        cum_c += trig[j].1;
+        let d = s.ground_height_m - (y_b + -l * cum_c);
+        let k = s.contact.static_stiffness_n_per_m(d);
+        if k <= 0.0 {
+            continue;
+        }
+        e += s.contact.elastic_energy_j(d);
+        // dd_j/dtheta_i = -l sin theta_i for i <= j
+        for i in 0..=j {
+            let (si, ci) = trig[i];
+            grad[i] += k * d * (-l * si);
+            hess[i * n + i] += k * d * (-l * ci);
+            for m in 0..=j {
+                hess[i * n + m] += k * l * l * si * trig[m].0;
+            }
+        }
+    }
+    e
 }
 
 /// Result of a minimisation.
@@ -269,12 +313,22 @@ mod tests {
                 tip_dx_m: -2e-3,
                 stick_n_per_m: 1e5,
                 rigid: false,
+                joint_wall_contact: false,
+            },
+            // pressed low: most joints in the ground
+            EnergyKind::Stick {
+                body_height_m: 2.0e-3,
+                tip_dx_m: -12e-3,
+                stick_n_per_m: 1e5,
+                rigid: false,
+                joint_wall_contact: true,
             },
             EnergyKind::Stick {
                 body_height_m: 14.2e-3,
                 tip_dx_m: -2e-3,
                 stick_n_per_m: 1e5,
                 rigid: true,
+                joint_wall_contact: true,
             },
         ] {
             let en = Energy {

@@ -184,7 +184,10 @@ pub fn equilibrium_study(
     })
 }
 
-/// One equilibrium: forces in N, tip position in mm, angles in rad.
+/// One equilibrium: forces in N, tip position in mm, angles in rad. `normal_force_n`
+/// and `friction_force_n` are the tip's, `joint_*` the totals over the joints between
+/// links (0 where none touches); a path's top-level `normal_force_n` is the sliding
+/// state's total over tip and joints, the N of the force ratio.
 pub fn equilibrium_json(e: &Equilibrium) -> Value {
     Value::Object(equilibrium_fields(e))
 }
@@ -195,6 +198,9 @@ fn equilibrium_fields(e: &Equilibrium) -> Map<String, Value> {
         "branch": e.branch,
         "normal_force_n": e.normal_force_n,
         "friction_force_n": e.friction_force_n,
+        "joint_normal_force_n": e.joint_normal_force_n,
+        "joint_friction_force_n": e.joint_friction_force_n,
+        "deepest_joint_penetration_mm": e.deepest_joint_penetration_m * 1e3,
         "tip_x_mm": e.tip_x_m * 1e3,
         "tip_y_mm": e.tip_y_m * 1e3,
         "energy_j": e.energy_j,

@@ -118,10 +118,12 @@ pub struct SlidePath {
 }
 
 impl SlidePath {
-    /// Normal force of the sliding state (0 without contact).
+    /// Normal force of the sliding state, N: its total over the tip and the joints
+    /// ([`Equilibrium::total_normal_force_n`], the tip's alone where no joint
+    /// touches); 0 without contact.
     pub fn normal_force_n(&self) -> f64 {
         match (&self.status, &self.equilibrium) {
-            (PathStatus::Slid, Some(e)) => e.normal_force_n,
+            (PathStatus::Slid, Some(e)) => e.total_normal_force_n(),
             _ => 0.0,
         }
     }
@@ -163,12 +165,14 @@ pub fn slide_from_neutral(
                 tip_dx_m: dx0 - sgn * s,
             },
         )
+        .with_joint_wall_contact(settings.joint_wall_contact)
     };
     let slide_sys = EquilibriumSystem::new(
         setup,
         normal_mode,
         TangentialMode::Ratio(direction.case().friction_ratio(mu)),
-    );
+    )
+    .with_joint_wall_contact(settings.joint_wall_contact);
     let newton = settings.newton;
     let mut step_newton = settings.newton;
     // The stick-phase points only guide the continuation (the slip state is solved
@@ -342,6 +346,7 @@ pub fn slide_from_neutral(
                     tip_dx_m: dx0 - sgn * s_snap,
                     stick_n_per_m: settings.stick_stiffness_n_per_m,
                     rigid: ground == Ground::Rigid,
+                    joint_wall_contact: settings.joint_wall_contact,
                 },
             };
             let mut theta = z[..n].to_vec();

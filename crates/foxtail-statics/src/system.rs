@@ -15,6 +15,32 @@
 //! - [`TangentialMode::Pinned`]: sticking, the tip's x relative to the root is held
 //!   at a target and F_x is the unknown reaction.
 //!
+//! Joint wall contact (MODEL.md "Contact", issue 14; on by default, off with
+//! [`EquilibriumSystem::with_joint_wall_contact`]): every joint between links (link
+//! ends 1..n-1; the tip is end n, the root at the body is no contact point) touches
+//! the ground through the same static law as the tip, N_j = K_G max(d_j, 0),
+//! d_j = y_G - y_j with y_j = y_B - l sum_{k<=j} cos theta_k, and adds its forces to
+//! the moment rows of links 1..j:
+//!   R_i += l (F_j cos theta_i - N_j sin theta_i)   for i <= j.
+//! Its tangential force follows the tip's mode:
+//! - [`TangentialMode::Ratio`]: the whole bristle slides with the body, so every
+//!   contact point slides the same way as the tip: F_j = sigma N_j;
+//! - [`TangentialMode::Pinned`]: F_j = 0. While the tip sticks, a touching joint
+//!   moves along the wall by whatever the shape change makes it, in a direction the
+//!   quasi-static path does not resolve (it may stick, or slide either way), and a
+//!   stuck joint would be a second pinned point the tip's stick-slip law says
+//!   nothing about. Frictionless joints keep the stuck bristle conservative, which
+//!   the path's stability test (the sign of det J) and its snap search (energy
+//!   minimisation) rely on; the joints' normal forces, which keep them out of the
+//!   wall, are kept in full.
+//!
+//! In every normal mode the joints use the penalty law: on the rigid ground
+//! ([`NormalMode::Rigid`]) only the tip is the paper's idealised rigid contact, and
+//! the joints' penalty springs keep them out of the wall to within N_j / K_G. With
+//! a dead load ([`NormalMode::Dead`]) N is the tip's force and the body height
+//! follows from the tip, y_B = y_G - y_E,offset - N / K_G, so
+//! d_j = N / K_G - l sum_{k>j} cos theta_k depends on the links beyond joint j.
+//!
 //! The Jacobian is exact (checked against finite differences in the tests). With
 //! friction following N it is unsymmetric: it is the tangent stiffness used for the
 //! stability of sliding equilibria.
@@ -67,6 +93,18 @@ pub struct TipState {
     pub tip_dy_m: f64,
     /// Penetration d = y_G - y_E, m (for Dead mode: N / K_G).
     pub penetration_m: f64,
+    /// Total normal force on the joints between links, N (0 without joint contact).
+    pub joint_normal_force_n: f64,
+    /// Total tangential force on the joints between links, N (+x forward).
+    pub joint_friction_force_n: f64,
+}
+
+impl TipState {
+    /// Normal force of every contact point, tip and joints, N: the force the wall
+    /// carries, and what the body feels.
+    pub fn total_normal_force_n(&self) -> f64 {
+        self.normal_force_n + self.joint_normal_force_n
+    }
 }
 
 /// One equilibrium problem: a bristle, a normal mode and a tangential mode.
@@ -78,6 +116,9 @@ pub struct EquilibriumSystem<'a> {
     pub normal: NormalMode,
     /// How F_x is set.
     pub tangential: TangentialMode,
+    /// Whether the joints between links touch the ground too (module docs). Default
+    /// true; false gives the tip-only statics of the paper.
+    pub joint_wall_contact: bool,
 }
 
 impl<'a> EquilibriumSystem<'a> {
@@ -87,6 +128,31 @@ impl<'a> EquilibriumSystem<'a> {
             setup,
             normal,
             tangential,
+            joint_wall_contact: true,
+        }
+    }
+
+    /// The same system with joint wall contact switched on or off.
+    pub fn with_joint_wall_contact(mut self, on: bool) -> Self {
+        self.joint_wall_contact = on;
+        self
+    }
+
+    /// Number of joints that may touch the ground: n - 1 with joint contact, else 0.
+    pub fn n_contact_joints(&self) -> usize {
+        if self.joint_wall_contact {
+            self.n_links().saturating_sub(1)
+        } else {
+            0
+        }
+    }
+
+    /// F_j / N_j at the joints: sigma when sliding, 0 when the tip is pinned (module
+    /// docs).
+    pub(crate) fn joint_ratio(&self) -> f64 {
+        match self.tangential {
+            TangentialMode::Ratio(sigma) => sigma,
+            TangentialMode::Pinned { .. } => 0.0,
         }
     }
 
@@ -148,19 +214,23 @@ impl<'a> EquilibriumSystem<'a> {
         tip
     }
 
-    /// The residual `r` (length dim) at `z`. `work` receives cos theta_i (first n)
-    /// and sin theta_i (next n), for [`Self::structured_jacobian`] at the same point.
+    /// The residual `r` (length dim) at `z`. `work` receives cos theta_i (first n),
+    /// sin theta_i (next n) and, with joint contact, the joints' penetrations d_j
+    /// (next n - 1, root side first), for [`Self::structured_jacobian`] at the same
+    /// point.
     pub fn residual(&self, z: &[f64], r: &mut [f64], work: &mut Vec<f64>) -> TipState {
         let s = self.setup;
         let chain = &s.linkage;
         let n = chain.n_links;
         let l = chain.link_length_m;
+        let m = self.n_contact_joints();
         let theta = &z[..n];
         work.clear();
-        work.resize(2 * n, 0.0);
-        let (cos_part, sin_part) = work.split_at_mut(n);
+        work.resize(2 * n + m, 0.0);
+        let (trig, joint_d) = work.split_at_mut(2 * n);
+        let (cos_part, sin_part) = trig.split_at_mut(n);
         sin_cos_into(theta, sin_part, cos_part);
-        let (cs, sn) = work.split_at(n);
+        let (cs, sn) = trig.split_at(n);
         let sum_c: f64 = cs.iter().sum();
         let sum_s: f64 = sn.iter().sum();
         let tip_dx = -l * sum_s;
@@ -196,6 +266,28 @@ impl<'a> EquilibriumSystem<'a> {
         for i in 0..n {
             r[i] += l * (fx * cs[i] - normal * sn[i]);
         }
+        let (mut joint_normal, mut joint_friction) = (0.0, 0.0);
+        if m > 0 {
+            // y_j = y_B - l sum_{k<=j} cos theta_k, summed in the order the tip's is
+            let root_y = self.root_height_m(tip_dy);
+            let mut cum_c = 0.0;
+            for (d, c) in joint_d.iter_mut().zip(cs) {
+                cum_c += c;
+                *d = s.ground_height_m - (root_y + -l * cum_c);
+            }
+            let sigma = self.joint_ratio();
+            // row i carries every joint j >= i: accumulate from the tip inward
+            for i in (0..m).rev() {
+                let nj = s.contact.static_normal_force_n(joint_d[i]);
+                if nj > 0.0 {
+                    joint_normal += nj;
+                    joint_friction += sigma * nj;
+                }
+                if joint_normal > 0.0 {
+                    r[i] += l * (joint_friction * cs[i] - joint_normal * sn[i]);
+                }
+            }
+        }
         if let Some(k) = self.fx_index() {
             if let TangentialMode::Pinned { tip_dx_m } = self.tangential {
                 r[k] = tip_dx - tip_dx_m;
@@ -210,17 +302,36 @@ impl<'a> EquilibriumSystem<'a> {
             tip_dx_m: tip_dx,
             tip_dy_m: tip_dy,
             penetration_m: penetration,
+            joint_normal_force_n: joint_normal,
+            joint_friction_force_n: joint_friction,
+        }
+    }
+
+    /// Root height for a tip at `tip_dy_m` below it: the given one, or for a dead
+    /// load the one that puts the tip N / K_G into the ground.
+    fn root_height_m(&self, tip_dy_m: f64) -> f64 {
+        match self.normal {
+            NormalMode::Penalty { body_height_m } | NormalMode::Rigid { body_height_m } => {
+                body_height_m
+            }
+            NormalMode::Dead { normal_force_n } => {
+                self.setup.ground_height_m
+                    - tip_dy_m
+                    - self.setup.contact.penetration_for_force_m(normal_force_n)
+            }
         }
     }
 
     /// The exact Jacobian at the point [`Self::residual`] just evaluated (`tip` and
     /// `work` from that call), in its structure (see [`StructuredJacobian`]):
     /// - the moment block is the spring Hessian (tridiagonal: each linkage spring
-    ///   joins neighbouring links) plus diagonal terms (gravity, and the tip forces
-    ///   at frozen magnitude);
+    ///   joins neighbouring links) plus diagonal terms (gravity, and the tip's and
+    ///   touching joints' forces at frozen magnitude);
     /// - on the penalty ground N(theta) follows the shape: rank one,
     ///   dR_i/dtheta_j += l (sigma cos theta_i - sin theta_i) dN/dtheta_j with
     ///   dN/dtheta_j = -K_G l sin theta_j;
+    /// - each touching joint adds one rank-one term the same way (see
+    ///   [`Self::add_joint_jacobian`]);
     /// - each extra unknown (F_x pinned, N rigid) borders the block with one column
     ///   (its moment arm) and one row (its constraint).
     pub fn structured_jacobian(&self, tip: &TipState, work: &[f64], sj: &mut StructuredJacobian) {
@@ -229,6 +340,7 @@ impl<'a> EquilibriumSystem<'a> {
         let n = chain.n_links;
         let l = chain.link_length_m;
         let (cs, sn) = work[..2 * n].split_at(n);
+        let joint_d = &work[2 * n..2 * n + self.n_contact_joints()];
         let dim = self.dim();
         let (normal, fx) = (tip.normal_force_n, tip.friction_force_n);
         let ratio = match self.tangential {
@@ -241,7 +353,8 @@ impl<'a> EquilibriumSystem<'a> {
             }
             _ => 0.0,
         };
-        let rank = usize::from(dn_coef != 0.0) + 2 * (dim - n);
+        let touching = self.touching_joints(joint_d);
+        let rank = usize::from(dn_coef != 0.0) + 2 * (dim - n) + touching;
         sj.reset(n, dim, rank);
         chain.add_potential_hessian_tridiagonal_trig(
             cs.iter().copied(),
@@ -286,26 +399,140 @@ impl<'a> EquilibriumSystem<'a> {
             v[k] = -1.0;
             c += 2;
         }
+        if touching > 0 {
+            self.add_joint_jacobian(cs, sn, joint_d, sj, c);
+            c += touching;
+        }
         debug_assert_eq!(c, rank);
+    }
+
+    /// How many of the joints at penetrations `joint_d` press on the ground.
+    fn touching_joints(&self, joint_d: &[f64]) -> usize {
+        joint_d
+            .iter()
+            .filter(|d| self.setup.contact.static_stiffness_n_per_m(**d) > 0.0)
+            .count()
+    }
+
+    /// The joints' part of the Jacobian, into `sj` (already sized) from its column
+    /// `first_col` on. With F_j = sigma_j N_j acting on rows i <= j:
+    /// - frozen forces: A_ii += l (-F_{>=i} sin theta_i - N_{>=i} cos theta_i), the
+    ///   sums over the touching joints j >= i;
+    /// - N_j following the shape, one rank-one term per touching joint j:
+    ///   u_i = l (sigma_j cos theta_i - sin theta_i) for i <= j, v = dN_j/dtheta with
+    ///   dN_j/dtheta_k = -K_G l sin theta_k for k <= j (root held), or, for a dead
+    ///   load (root height following the tip), +K_G l sin theta_k for k > j.
+    fn add_joint_jacobian(
+        &self,
+        cs: &[f64],
+        sn: &[f64],
+        joint_d: &[f64],
+        sj: &mut StructuredJacobian,
+        first_col: usize,
+    ) {
+        let s = self.setup;
+        let n = s.linkage.n_links;
+        let l = s.linkage.link_length_m;
+        let sigma = self.joint_ratio();
+        let dead = matches!(self.normal, NormalMode::Dead { .. });
+        let (mut n_sum, mut f_sum) = (0.0, 0.0);
+        for i in (0..joint_d.len()).rev() {
+            let nj = s.contact.static_normal_force_n(joint_d[i]);
+            if nj > 0.0 {
+                n_sum += nj;
+                f_sum += sigma * nj;
+            }
+            if n_sum > 0.0 {
+                sj.diag[i] += l * (-f_sum * sn[i] - n_sum * cs[i]);
+            }
+        }
+        let mut c = first_col;
+        for (j, d) in joint_d.iter().enumerate() {
+            let kj = s.contact.static_stiffness_n_per_m(*d);
+            if kj <= 0.0 {
+                continue;
+            }
+            let u = sj.u_col_mut(c);
+            for i in 0..=j {
+                u[i] = l * (sigma * cs[i] - sn[i]);
+            }
+            let v = sj.v_col_mut(c);
+            if dead {
+                for k in j + 1..n {
+                    v[k] = kj * l * sn[k];
+                }
+            } else {
+                for k in 0..=j {
+                    v[k] = -kj * l * sn[k];
+                }
+            }
+            c += 1;
+        }
+    }
+
+    /// Add the touching joints' part of the tangent stiffness dR/dtheta at link
+    /// angles `theta` (the moment block of [`Self::structured_jacobian`]'s joint
+    /// terms) to the row-major n x n matrix `k`. Nothing is added where no joint
+    /// touches.
+    pub fn add_joint_tangent_stiffness(&self, theta: &[f64], k: &mut [f64]) {
+        let n = self.n_links();
+        let m = self.n_contact_joints();
+        if m == 0 {
+            return;
+        }
+        let mut work = vec![0.0; 2 * n + m];
+        let (trig, joint_d) = work.split_at_mut(2 * n);
+        let (cos_part, sin_part) = trig.split_at_mut(n);
+        sin_cos_into(theta, sin_part, cos_part);
+        let l = self.setup.linkage.link_length_m;
+        let tip_dy = -l * cos_part.iter().sum::<f64>();
+        let root_y = self.root_height_m(tip_dy);
+        let mut cum_c = 0.0;
+        for (d, c) in joint_d.iter_mut().zip(cos_part.iter()) {
+            cum_c += c;
+            *d = self.setup.ground_height_m - (root_y + -l * cum_c);
+        }
+        let touching = self.touching_joints(joint_d);
+        if touching == 0 {
+            return;
+        }
+        let mut sj = StructuredJacobian::default();
+        sj.reset(n, n, touching);
+        let (cs, sn) = trig.split_at(n);
+        self.add_joint_jacobian(cs, sn, joint_d, &mut sj, 0);
+        let mut dense = vec![0.0; n * n];
+        sj.to_dense(&mut dense);
+        for (a, b) in k.iter_mut().zip(&dense) {
+            *a += b;
+        }
     }
 
     /// Body height implied by a state: the given one, or for a dead load
     /// y_B = y_G - y_E_offset - N/K_G.
     pub fn body_height_m(&self, tip: &TipState) -> f64 {
-        match self.normal {
-            NormalMode::Penalty { body_height_m } | NormalMode::Rigid { body_height_m } => {
-                body_height_m
-            }
-            NormalMode::Dead { normal_force_n } => {
-                self.setup.ground_height_m
-                    - tip.tip_dy_m
-                    - self.setup.contact.penetration_for_force_m(normal_force_n)
-            }
-        }
+        self.root_height_m(tip.tip_dy_m)
+    }
+
+    /// Penetrations d_j = y_G - y_j of the joints between links (root side first,
+    /// n - 1 of them; none without joint contact) for link angles `theta` and a
+    /// root at `body_height_m`, m.
+    pub fn joint_penetrations_m<'t>(
+        &self,
+        theta: &'t [f64],
+        body_height_m: f64,
+    ) -> impl Iterator<Item = f64> + 't {
+        let l = self.setup.linkage.link_length_m;
+        let ground = self.setup.ground_height_m;
+        let mut cum_c = 0.0;
+        theta[..self.n_contact_joints()].iter().map(move |t| {
+            cum_c += t.cos();
+            ground - (body_height_m + -l * cum_c)
+        })
     }
 
     /// Total potential energy, J: springs + gravity + the contact spring
-    /// K_G/2 max(d,0)^2 (penalty ground only; zero on a rigid ground).
+    /// K_G/2 max(d,0)^2 (penalty ground only; zero on a rigid ground) + the joints'
+    /// contact springs K_G/2 max(d_j,0)^2 (every ground, with joint contact).
     pub fn energy_j(&self, theta: &[f64], tip: &TipState) -> f64 {
         let s = self.setup;
         let root_y = self.body_height_m(tip);
@@ -314,6 +541,11 @@ impl<'a> EquilibriumSystem<'a> {
             + s.linkage.link_mass_kg * s.gravity_m_s2 * root_y * theta.len() as f64;
         if let NormalMode::Penalty { .. } = self.normal {
             e += s.contact.elastic_energy_j(tip.penetration_m);
+        }
+        for d in self.joint_penetrations_m(theta, root_y) {
+            if d > 0.0 {
+                e += s.contact.elastic_energy_j(d);
+            }
         }
         e
     }
@@ -449,7 +681,9 @@ mod tests {
         let mut w = Vec::new();
         sys.evaluate(z, &mut r, Some(&mut jac), &mut w);
         for j in 0..dim {
-            let h = if j < sys.n_links() { 1e-7 } else { 1e-9 };
+            // the residual is linear in the extra unknowns: a long step keeps the
+            // round-off of large joint forces out
+            let h = if j < sys.n_links() { 1e-7 } else { 1e-6 };
             let mut zp = z.to_vec();
             let mut zm = z.to_vec();
             zp[j] += h;
@@ -494,6 +728,66 @@ mod tests {
                 let mut z = theta.clone();
                 z.resize(sys.dim(), 0.013);
                 fd_check(&sys, &z);
+            }
+        }
+    }
+
+    /// Crushed shapes with joints in the ground (root held low; for the dead load
+    /// the distal links turn back up, so the joints before them lie below the tip),
+    /// both signs of sigma and the pinned tip: the joints' diagonal and rank-one
+    /// terms, and with joint contact off the same shapes give the tip-only residual.
+    #[test]
+    fn jacobian_matches_finite_differences_with_joints_touching() {
+        let setup = BristleSetup::table1();
+        let n = setup.linkage.n_links;
+        let k_g = setup.contact.stiffness_n_per_m;
+        let crushed: Vec<f64> = (0..n).map(|i| 0.9 + 0.07 * i as f64).collect();
+        let curled: Vec<f64> = (0..n).map(|i| 0.3 + 0.3 * i as f64).collect();
+        for (normal, theta) in [
+            (
+                NormalMode::Penalty {
+                    body_height_m: 3e-3,
+                },
+                &crushed,
+            ),
+            (
+                NormalMode::Rigid {
+                    body_height_m: 3e-3,
+                },
+                &crushed,
+            ),
+            (
+                NormalMode::Dead {
+                    normal_force_n: 0.01,
+                },
+                &curled,
+            ),
+        ] {
+            for tangential in [
+                TangentialMode::Ratio(0.4),
+                TangentialMode::Ratio(-0.4),
+                TangentialMode::Pinned { tip_dx_m: -3e-3 },
+            ] {
+                let sys = EquilibriumSystem::new(&setup, normal, tangential);
+                let mut z = theta.clone();
+                z.resize(sys.dim(), 0.013);
+                let mut r = vec![0.0; sys.dim()];
+                let mut w = Vec::new();
+                let tip = sys.residual(&z, &mut r, &mut w);
+                let touching = w[2 * n..].iter().filter(|d| **d > 0.0).count();
+                assert!(touching >= 2, "{normal:?}: {touching} joints touch");
+                assert!(
+                    (tip.joint_normal_force_n
+                        - k_g * w[2 * n..].iter().map(|d| d.max(0.0)).sum::<f64>())
+                    .abs()
+                        < 1e-12
+                );
+                fd_check(&sys, &z);
+                let off = sys.clone().with_joint_wall_contact(false);
+                let mut r_off = vec![0.0; sys.dim()];
+                let tip_off = off.residual(&z, &mut r_off, &mut w);
+                assert_eq!(tip_off.joint_normal_force_n, 0.0);
+                assert_ne!(r, r_off);
             }
         }
     }

@@ -31,7 +31,10 @@ fn transverse_deflection_m(setup: &BristleSetup, p_n: f64) -> f64 {
             normal_force_n: vertical,
         },
         TangentialMode::Ratio(-1.0),
-    );
+    )
+    // a cantilever in free space: no wall for its joints to meet (bent far, its
+    // distal links rise and the joints would fall below the tip's "ground")
+    .with_joint_wall_contact(false);
     let mut z = vec![setup.geometry.theta_ref_rad; n];
     let mut ws = NewtonWorkspace::default();
     let settings = NewtonSettings {

@@ -32,6 +32,7 @@ fn newton_and_energy_minimisation_find_the_same_equilibria() {
             &[],
             &st.newton,
             st.distinct_tolerance_rad,
+            st.joint_wall_contact,
             &mut ws,
         ) {
             let energy = Energy {
@@ -130,6 +131,7 @@ fn rigid_qp_matches_rigid_newton_and_the_stiff_penalty_limit() {
                 case,
                 &e.angles_rad,
                 &st.newton,
+                st.joint_wall_contact,
                 &mut ws,
             )
             .unwrap();

@@ -237,11 +237,12 @@ fn buckled_backward_state_sticks_then_slides_at_reference_height() {
     assert_eq!(fr139.backward.branch(), Branch::Unbuckled);
 }
 
-/// The statics touch the wall with the tip only (the dynamics with every joint too,
-/// `simulation.joint_wall_contact`). Over the paper's height range (figure 8: 13.0
-/// to 14.45 mm) that loses nothing: in the neutral state and both sliding states
-/// every joint of the Table 1 bristle stays more than 1 mm clear of the wall, so a
-/// joint contact would carry no force there.
+/// The paper lets only the tip touch the wall; the statics, like the dynamics
+/// (`simulation.joint_wall_contact`), let every joint touch it too. Over the paper's
+/// height range (figure 8: 13.0 to 14.45 mm) that changes nothing: in the neutral
+/// state and both sliding states every joint of the Table 1 bristle stays more than
+/// 1 mm clear of the wall, so the joints carry no force there (tests/joint_contact.rs
+/// checks the results are bit-identical).
 #[test]
 fn no_joint_nears_the_wall_over_the_paper_heights() {
     let setup = BristleSetup::table1();

@@ -40,6 +40,7 @@ fn rigid_ground_newton_and_qp_match_the_closed_form() {
             case,
             &[0.5],
             &NewtonSettings::default(),
+            true,
             &mut ws,
         )
         .unwrap();
@@ -72,6 +73,7 @@ fn backward_unbuckled_solution_ends_at_the_critical_height() {
         LoadCase::Backward,
         &[0.5],
         &NewtonSettings::default(),
+        true,
         &mut ws,
     )
     .unwrap();
@@ -84,6 +86,7 @@ fn backward_unbuckled_solution_ends_at_the_critical_height() {
         LoadCase::Backward,
         &[0.3],
         &NewtonSettings::default(),
+        true,
         &mut ws,
     )
     .unwrap();
@@ -108,6 +111,7 @@ fn penalty_ground_tends_to_the_rigid_closed_form() {
             LoadCase::Backward,
             &[0.6],
             &NewtonSettings::default(),
+            true,
             &mut ws,
         )
         .unwrap();
