@@ -3,7 +3,9 @@
 //!
 //! The problem: find link angles theta with dU/dtheta = J_E^T (F_x, N) (paper eq. 7
 //! and 8 for one link), the tip force following the contact law (eq. 1) and, when
-//! sliding, the Coulomb friction F_x = -+mu_k N (eq. 2 at full slip).
+//! sliding, the Coulomb friction F_x = -+mu_k N (eq. 2 at full slip). Beyond the
+//! paper (MODEL.md "Contact"), every joint between links touches the ground through
+//! the same law ([`StaticsSettings::joint_wall_contact`], default on; see [`system`]).
 //!
 //! - [`system`]: the equations and their exact Jacobian in every mode (compliant,
 //!   rigid or dead-load normal force; sliding or stuck tip).
