@@ -13,6 +13,16 @@
 //! just past the fold ([`crate::minimize`]), and continuation resumes from there.
 //! The snap is assumed to happen with the tip still stuck (the paper's figure 13
 //! shows only a slight tip movement during the S-to-C transition).
+//!
+//! With joint wall contact ([`crate::system`]) the touching joints are frictionless
+//! while the tip sticks and slide with the body (F_j = -+mu_k N_j) once it slips, so
+//! their friction switches on at the slip onset. The path follows the tip's
+//! stick-slip only. Where the joints carry much of the load this is a limit: for the
+//! Table 1 bristle the paths slide at 5.8 mm (joints about 60 % of the backward
+//! load), the backward path ends `failed` at 5.5 and 5.0 mm (the sliding state does
+//! not join the stuck branch), and at 4 mm and below the tip lifts off and rests
+//! on its joints, which the paths report as `no_contact`. Over the paper's heights
+//! no joint touches and none of this arises.
 
 use foxtail_model::BristleSetup;
 use serde::Serialize;

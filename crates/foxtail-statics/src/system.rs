@@ -331,7 +331,7 @@ impl<'a> EquilibriumSystem<'a> {
     ///   dR_i/dtheta_j += l (sigma cos theta_i - sin theta_i) dN/dtheta_j with
     ///   dN/dtheta_j = -K_G l sin theta_j;
     /// - each touching joint adds one rank-one term the same way (see
-    ///   [`Self::add_joint_jacobian`]);
+    ///   `add_joint_jacobian`);
     /// - each extra unknown (F_x pinned, N rigid) borders the block with one column
     ///   (its moment arm) and one row (its constraint).
     pub fn structured_jacobian(&self, tip: &TipState, work: &[f64], sj: &mut StructuredJacobian) {

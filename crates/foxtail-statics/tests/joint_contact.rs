@@ -160,3 +160,43 @@ fn the_residual_is_the_energy_gradient_with_joints_touching() {
     }
     assert_eq!(checked, 3 * n);
 }
+
+/// At 5.8 mm the Table 1 bristle's backward sliding state rests partly on its joints
+/// (tip 0.043 N, joints 0.075 N), the forward one on its tip alone: every touching
+/// joint slides with the body (F_j = +mu_k N_j backward), and the force ratio is the
+/// ratio of the sliding states' total normal forces, tip and joints.
+#[test]
+fn the_force_ratio_uses_the_total_normal_force_when_joints_touch() {
+    let setup = BristleSetup::table1();
+    let mu = setup.contact.mu_k;
+    let mut ws = NewtonWorkspace::default();
+    let fr = force_ratio_at_height(
+        &setup,
+        Ground::Penalty,
+        5.8e-3,
+        None,
+        &settings(true),
+        &mut ws,
+    )
+    .unwrap();
+    let (fwd, bwd) = (
+        fr.forward.equilibrium.as_ref().unwrap(),
+        fr.backward.equilibrium.as_ref().unwrap(),
+    );
+    assert!(fr.converged());
+    assert!(
+        bwd.joint_normal_force_n > 0.5 * bwd.normal_force_n,
+        "{bwd:?}"
+    );
+    assert!((bwd.joint_friction_force_n - mu * bwd.joint_normal_force_n).abs() < 1e-15);
+    assert!((bwd.friction_force_n - mu * bwd.normal_force_n).abs() < 1e-15);
+    assert!(bwd.stability.stable && bwd.stability.criterion == "tangent_stiffness");
+    assert_eq!(fr.backward.normal_force_n(), bwd.total_normal_force_n());
+    let want = bwd.total_normal_force_n() / fwd.total_normal_force_n();
+    assert_eq!(fr.force_ratio, Some(want));
+    // the tip's forces alone would give a ratio below one
+    assert!(
+        bwd.normal_force_n / fwd.normal_force_n < 1.0 && want > 1.3,
+        "{want}"
+    );
+}
