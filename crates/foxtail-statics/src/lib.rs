@@ -3,7 +3,9 @@
 //!
 //! The problem: find link angles theta with dU/dtheta = J_E^T (F_x, N) (paper eq. 7
 //! and 8 for one link), the tip force following the contact law (eq. 1) and, when
-//! sliding, the Coulomb friction F_x = -+mu_k N (eq. 2 at full slip).
+//! sliding, the Coulomb friction F_x = -+mu_k N (eq. 2 at full slip). Beyond the
+//! paper (MODEL.md "Contact"), every joint between links touches the ground through
+//! the same law ([`StaticsSettings::joint_wall_contact`], default on; see [`system`]).
 //!
 //! - [`system`]: the equations and their exact Jacobian in every mode (compliant,
 //!   rigid or dead-load normal force; sliding or stuck tip).
@@ -76,6 +78,11 @@ pub struct StaticsSettings {
     pub distinct_tolerance_rad: f64,
     /// Bracket width at which critical-point bisection stops, m. Default 1e-6 (0.001 mm).
     pub critical_tolerance_m: f64,
+    /// Whether the joints between links touch the ground through the tip's contact
+    /// law (MODEL.md "Contact"; the dynamics' `simulation.joint_wall_contact`), as
+    /// described in [`system`]. Default true; false gives the paper's tip-only
+    /// statics, bit for bit.
+    pub joint_wall_contact: bool,
 }
 
 impl Default for StaticsSettings {
@@ -93,6 +100,7 @@ impl Default for StaticsSettings {
             stick_stiffness_n_per_m: 1e6,
             distinct_tolerance_rad: 1e-5,
             critical_tolerance_m: 1e-6,
+            joint_wall_contact: true,
         }
     }
 }

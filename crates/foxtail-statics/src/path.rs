@@ -13,6 +13,16 @@
 //! just past the fold ([`crate::minimize`]), and continuation resumes from there.
 //! The snap is assumed to happen with the tip still stuck (the paper's figure 13
 //! shows only a slight tip movement during the S-to-C transition).
+//!
+//! With joint wall contact ([`crate::system`]) the touching joints are frictionless
+//! while the tip sticks and slide with the body (F_j = -+mu_k N_j) once it slips, so
+//! their friction switches on at the slip onset. The path follows the tip's
+//! stick-slip only. Where the joints carry much of the load this is a limit: for the
+//! Table 1 bristle the paths slide at 5.8 mm (joints about 60 % of the backward
+//! load), the backward path ends `failed` at 5.5 and 5.0 mm (the sliding state does
+//! not join the stuck branch), and at 4 mm and below the tip lifts off and rests
+//! on its joints, which the paths report as `no_contact`. Over the paper's heights
+//! no joint touches and none of this arises.
 
 use foxtail_model::BristleSetup;
 use serde::Serialize;
@@ -118,10 +128,12 @@ pub struct SlidePath {
 }
 
 impl SlidePath {
-    /// Normal force of the sliding state (0 without contact).
+    /// Normal force of the sliding state, N: its total over the tip and the joints
+    /// ([`Equilibrium::total_normal_force_n`], the tip's alone where no joint
+    /// touches); 0 without contact.
     pub fn normal_force_n(&self) -> f64 {
         match (&self.status, &self.equilibrium) {
-            (PathStatus::Slid, Some(e)) => e.normal_force_n,
+            (PathStatus::Slid, Some(e)) => e.total_normal_force_n(),
             _ => 0.0,
         }
     }
@@ -163,12 +175,14 @@ pub fn slide_from_neutral(
                 tip_dx_m: dx0 - sgn * s,
             },
         )
+        .with_joint_wall_contact(settings.joint_wall_contact)
     };
     let slide_sys = EquilibriumSystem::new(
         setup,
         normal_mode,
         TangentialMode::Ratio(direction.case().friction_ratio(mu)),
-    );
+    )
+    .with_joint_wall_contact(settings.joint_wall_contact);
     let newton = settings.newton;
     let mut step_newton = settings.newton;
     // The stick-phase points only guide the continuation (the slip state is solved
@@ -342,6 +356,7 @@ pub fn slide_from_neutral(
                     tip_dx_m: dx0 - sgn * s_snap,
                     stick_n_per_m: settings.stick_stiffness_n_per_m,
                     rigid: ground == Ground::Rigid,
+                    joint_wall_contact: settings.joint_wall_contact,
                 },
             };
             let mut theta = z[..n].to_vec();
