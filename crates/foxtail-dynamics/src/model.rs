@@ -304,7 +304,7 @@ pub struct Workspace {
     /// integrator's algebraic states). Empty: eq. 2's friction from the slip speed.
     pub friction_unknowns_n: Vec<f64>,
     /// The algebraic equations of the friction unknowns, one per point, written by
-    /// [`Model::assemble`] when `friction_unknowns_n` is set: for a bristle point held
+    /// every evaluation when `hold_sticking` is set: for a bristle point held
     /// in [`foxtail_model::FrictionMode::Stick`], eq. 2's linear piece
     /// F = -mu_k N v / gamma as `mu_k N v + gamma F = 0` (N m/s); for every other point
     /// `F = 0` (its friction follows from its mode, the unknown is parked at zero).
@@ -313,7 +313,7 @@ pub struct Workspace {
     /// `friction_unknowns_n` (which must then hold one value per contact point).
     pub hold_sticking: bool,
     /// The first bristle point in [`Model::contact_points`] order (the segments'
-    /// corners come first and are never held); set by [`Model::assemble`].
+    /// corners come first and are never held); set by every evaluation.
     pub first_bristle_point: usize,
 }
 
