@@ -571,6 +571,12 @@ pub fn radau_settings(model: &Model, sim: &SimulationConfig) -> RadauSettings {
         initial_step: 1e-7,
         max_step: sim.max_step_s.unwrap_or(sim.sample_interval_s),
         max_steps: sim.max_steps.unwrap_or(RadauSettings::default().max_steps),
+        // the structured Jacobian costs about twelve right-hand sides (86 us against
+        // 7 us for the 16-bristle robot), so it is kept while Newton contracts by 0.03
+        // or better rather than RADAU5's 0.001 for cheap ones: measured on the nine
+        // gaits, the carangiform 5.6 -> 4.7 s and the graded pipe 2.3 -> 2.0 s, no gait
+        // slower, travel per cycle within the tolerances' own spread
+        jacobian_reuse_theta: JACOBIAN_REUSE_THETA,
         ..RadauSettings::default()
     }
 }
@@ -751,6 +757,10 @@ pub fn initial_state(model: &Model, q0: &[f64]) -> Vec<f64> {
     }
     y
 }
+
+/// Newton contraction rate above which the integrator recomputes the Jacobian after
+/// an accepted step ([`RadauSettings::jacobian_reuse_theta`]).
+pub const JACOBIAN_REUSE_THETA: f64 = 0.03;
 
 /// Absolute tolerance of the friction unknowns (held sticking), N.
 const FRICTION_ATOL_N: f64 = 1e-9;
