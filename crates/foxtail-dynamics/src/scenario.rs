@@ -234,6 +234,11 @@ pub struct SimulationConfig {
     /// a run that needs more ends with an error. The optimizer caps each design's run.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_steps: Option<usize>,
+    /// Newton contraction rate above which the integrator recomputes the Jacobian
+    /// after an accepted step (default [`crate::sim::JACOBIAN_REUSE_THETA`], 0.03;
+    /// RADAU5 uses 0.001 for cheap Jacobians; negative: after every step).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub jacobian_reuse_theta: Option<f64>,
     /// Joint damping model.
     #[serde(default = "damping")]
     pub damping: DampingModel,

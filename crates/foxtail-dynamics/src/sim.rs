@@ -576,7 +576,7 @@ pub fn radau_settings(model: &Model, sim: &SimulationConfig) -> RadauSettings {
         // or better rather than RADAU5's 0.001 for cheap ones: measured on the nine
         // gaits, the carangiform 5.6 -> 4.7 s and the graded pipe 2.3 -> 2.0 s, no gait
         // slower, travel per cycle within the tolerances' own spread
-        jacobian_reuse_theta: JACOBIAN_REUSE_THETA,
+        jacobian_reuse_theta: sim.jacobian_reuse_theta.unwrap_or(JACOBIAN_REUSE_THETA),
         ..RadauSettings::default()
     }
 }

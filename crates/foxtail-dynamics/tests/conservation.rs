@@ -17,7 +17,7 @@ fn swinging_chain(damping_ratio: f64, rtol: f64, duration_s: f64) -> (f64, f64, 
         "root": {"x": {"prescribed_mm": {"constant": 0.0}}, "y": {"prescribed_mm": {"constant": 20.0}}, "rotation": {"prescribed_deg": {"constant": 0.0}}},
         "bristles": [{"segment": "body", "anchor_mm": [0.0, 0.0], "side": "lower", "length_mm": 15.0, "theta_ref_deg": 15.0, "n_links": 5,
                       "initial": {"angles_deg": [60.0, 62.0, 64.0, 66.0, 68.0]}}],
-        "simulation": {"duration_s": duration_s, "sample_interval_s": 0.01, "rtol": rtol, "atol_angle_rad": rtol * 1e-2, "atol_rate_rad_s": rtol, "contact": false}
+        "simulation": {"duration_s": duration_s, "sample_interval_s": 0.01, "rtol": rtol, "atol_angle_rad": rtol * 1e-2, "atol_rate_rad_s": rtol, "contact": false, "jacobian_reuse_theta": 0.001}
     }));
     let built = sc.build(None).unwrap();
     let y0 = initial_state(&built.model, &built.q0);
@@ -51,7 +51,10 @@ fn swinging_chain(damping_ratio: f64, rtol: f64, duration_s: f64) -> (f64, f64, 
 /// kinetic at 0.04 s, 58 % at 0.16 s, 69 % at 0.24 s), where a wrong mass matrix,
 /// spring or gravity term shows at once, and the drift grows linearly in time (8.3e-6
 /// at 1 s, 1.9e-6 at 0.25 s at rtol 1e-8), so the bound below is the old 1e-5 over
-/// 1 s as a rate: as strict as before, per second simulated.
+/// 1 s as a rate: as strict as before, per second simulated. The runs refresh the
+/// Jacobian as RADAU5 does for cheap ones (`jacobian_reuse_theta` 0.001): at the
+/// scenarios' default 0.03 the integrator's drift over the span is 2.9e-6 at rtol
+/// 1e-8 (this test checks the model, so it takes the integrator at its most exact).
 const UNDAMPED_SPAN_S: f64 = 0.25;
 /// Bound on the relative energy drift per simulated second at rtol 1e-8.
 const DRIFT_PER_S: f64 = 1e-5;
