@@ -61,33 +61,33 @@ impl Run {
 //     --out /tmp/g-NAME-half
 //
 // travel per cycle, mm (cycle 1; cycle 2), and the relative change on halving, with
-// Table 1's contact law as written and its switches located as events (2026-12-18):
+// Table 1's contact law as written, its switches located as events, held sticking
+// and the Jacobian kept while Newton contracts by 0.03 (2026-12-18):
 //
 //   scenario                   default                  half tolerance           change
-//   horizontal-force           4.889235; 4.971403       4.889175; 4.970323       1.2e-5; 2.2e-4
-//   horizontal-force-backward  1.362073e-5;             1.362143e-5;             5.2e-5; 2.3e-4
-//                              -3.746324e-6             -3.747170e-6             (8e-10 mm)
-//   vertical-force             0.2819673; 0.4651435     0.2819674; 0.4651454     4.3e-7; 4.1e-6
-//   pipe-height-uniform        1.768310e-5;             1.797950e-5;             1.6e-2; (22x)
-//                              3.096351e-7              1.371500e-8              (3e-7 mm)
-//   pipe-height-graded         1.684700; 1.529627       1.684700; 1.529627       1.7e-7; 3.2e-7
-//   inchworm                   2.956816; 2.943385       2.956815; 2.943385       2.3e-7; 2.7e-8
-//   phase-difference           0.8043424; 0.7827106     0.8043419; 0.7827105     5.9e-7; 1.4e-7
-//   carangiform                3.591250; 3.611521       3.591254; 3.611521       1.2e-6; 2.4e-8
-//   inchworm-heavy             3.409857; 0.06103245     3.409858; 0.06102792     2.2e-7; 7.4e-5
+//   horizontal-force           4.889175; 4.970323       4.889191; 4.970596       3.3e-6; 5.5e-5
+//   horizontal-force-backward  1.362086e-5;             1.362028e-5;             4.2e-5; 1.0e-4
+//                              -3.745737e-6             -3.746116e-6             (4e-10 mm)
+//   vertical-force             0.2819679; 0.4651451     0.2819674; 0.4651443     1.5e-6; 1.8e-6
+//   pipe-height-uniform        1.737950e-5;             1.766304e-5;             1.6e-2; (2x)
+//                              6.138020e-7              3.309447e-7              (3e-7 mm)
+//   pipe-height-graded         1.684700; 1.529627       1.684700; 1.529628       1.2e-7; 8.9e-7
+//   inchworm                   2.956816; 2.943385       2.956816; 2.943385       6.3e-8; 5.7e-8
+//   phase-difference           0.8043421; 0.7827114     0.8043420; 0.7827110     1.6e-7; 5.4e-7
+//   carangiform                3.591255; 3.611524       3.591256; 3.611520       2.6e-7; 9.0e-7
+//   inchworm-heavy             3.409856; 0.06103518     3.409856; 0.06104514     4.3e-9; 1.6e-4
 //
-// The largest change of a moving robot is the horizontal tap's second cycle, 2.2e-4;
-// the heavy inchworm's crawl changes by 7.4e-5. The two-cycle runs match the
-// committed three-cycle results to 2e-6 relative or better. The backward tap and the
-// uniform pipe do not travel: their residues (1e-5 mm and 2e-5 mm) are the
-// integrator's rtol x the excursions that come back, which any solver change moves,
-// so they are pinned to absolute bounds that say "no travel", not to relative
+// The largest change of a moving robot is the heavy inchworm's crawl in cycle 2,
+// 1.6e-4; the horizontal tap's second cycle changes by 5.5e-5. The two-cycle runs
+// match the committed three-cycle results to 1e-7 relative or better. The backward
+// tap and the uniform pipe do not travel: their residues (1e-5 mm and 2e-5 mm) are
+// the integrator's rtol x the excursions that come back, which any solver change
+// moves, so they are pinned to absolute bounds that say "no travel", not to relative
 // tolerances.
 
-/// Relative tolerance of every pinned travel per cycle: 4.5x the largest change
-/// the convergence study above measured for a moving robot (the horizontal tap's
-/// 2.2e-4; 13x or more for the others), and 100x below the 10 % a regression must
-/// not hide.
+/// Relative tolerance of every pinned travel per cycle: 6x the largest change the
+/// convergence study above measured for a moving robot (the heavy inchworm's 1.6e-4;
+/// 18x or more for the others), and 100x below the 10 % a regression must not hide.
 const PIN_REL: f64 = 1e-3;
 
 /// The committed travel per cycle of `gait-NAME` (three cycles), mm. The one place
