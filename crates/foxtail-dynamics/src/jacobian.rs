@@ -55,6 +55,29 @@ pub struct StructuredJacobian {
     pub(crate) gf: Vec<f64>,
 }
 
+/// The colours of the link columns: as many as the longest bristle has links.
+fn link_colours(model: &Model) -> usize {
+    model
+        .bristles
+        .iter()
+        .map(|b| b.chain.n_links)
+        .max()
+        .unwrap_or(0)
+}
+
+/// Each bristle's first contact point ([`Model::contact_points`] order: the segments'
+/// corners, then every bristle's link ends).
+fn first_points(model: &Model) -> Vec<usize> {
+    model
+        .bristles
+        .iter()
+        .scan(8 * model.segments.len(), |at, b| {
+            *at += b.chain.n_links;
+            Some(*at - b.chain.n_links)
+        })
+        .collect()
+}
+
 /// Forward-difference increment for a state value (as in the integrator).
 fn increment(y: f64) -> f64 {
     (f64::EPSILON * y.abs().max(1e-5)).sqrt()
@@ -146,21 +169,8 @@ impl StructuredJacobian {
         self.rf.resize(nf * np, 0.0);
         self.gf.clear();
         self.gf.resize(np, 1.0);
-        let first = |k: usize| {
-            8 * model.segments.len()
-                + model.bristles[..k]
-                    .iter()
-                    .map(|b| b.chain.n_links)
-                    .sum::<usize>()
-        };
-        let starts: Vec<usize> = (0..model.bristles.len()).map(first).collect();
-        let colours = model
-            .bristles
-            .iter()
-            .map(|b| b.chain.n_links)
-            .max()
-            .unwrap_or(0);
-        for i in 0..colours {
+        let starts = first_points(model);
+        for i in 0..link_colours(model) {
             let mut any = false;
             let mut deltas = vec![0.0; model.bristles.len()];
             for (k, br) in model.bristles.iter().enumerate() {
@@ -239,14 +249,7 @@ impl StructuredJacobian {
         self.g0.extend_from_slice(&self.pert.friction_residuals);
         self.gy.clear();
         self.gy.resize(np * ns, 0.0);
-        let first_point: Vec<usize> = model
-            .bristles
-            .iter()
-            .scan(8 * model.segments.len(), |at, b| {
-                *at += b.chain.n_links;
-                Some(*at - b.chain.n_links)
-            })
-            .collect();
+        let first_point = first_points(model);
 
         // dr/dy column by column (rows free-indexed), column-major in `cols`; entries
         // not written below are structural zeros (other bristles' rows)
@@ -289,13 +292,7 @@ impl StructuredJacobian {
             }
             // link j of every bristle at once: bristle k's residual rows and its body
             // part see only its own link
-            let colours = model
-                .bristles
-                .iter()
-                .map(|b| b.chain.n_links)
-                .max()
-                .unwrap_or(0);
-            for j in 0..colours {
+            for j in 0..link_colours(model) {
                 let target = if half == 0 { &mut self.q } else { &mut self.qd };
                 for br in model.bristles.iter().filter(|b| b.chain.n_links > j) {
                     target[br.offset + j] += increment(target[br.offset + j]);
