@@ -65,29 +65,29 @@ impl Run {
 // and the Jacobian kept while Newton contracts by 0.03 (2026-12-18):
 //
 //   scenario                   default                  half tolerance           change
-//   horizontal-force           4.889175; 4.970323       4.889191; 4.970596       3.3e-6; 5.5e-5
-//   horizontal-force-backward  1.362086e-5;             1.362028e-5;             4.2e-5; 1.0e-4
-//                              -3.745737e-6             -3.746116e-6             (4e-10 mm)
-//   vertical-force             0.2819679; 0.4651451     0.2819674; 0.4651443     1.5e-6; 1.8e-6
-//   pipe-height-uniform        1.737950e-5;             1.766304e-5;             1.6e-2; (2x)
-//                              6.138020e-7              3.309447e-7              (3e-7 mm)
-//   pipe-height-graded         1.684700; 1.529627       1.684700; 1.529628       1.2e-7; 8.9e-7
-//   inchworm                   2.956816; 2.943385       2.956816; 2.943385       6.3e-8; 5.7e-8
-//   phase-difference           0.8043421; 0.7827114     0.8043420; 0.7827110     1.6e-7; 5.4e-7
-//   carangiform                3.591255; 3.611524       3.591256; 3.611520       2.6e-7; 9.0e-7
-//   inchworm-heavy             3.409856; 0.06103518     3.409856; 0.06104514     4.3e-9; 1.6e-4
+//   horizontal-force           4.889175; 4.970324       4.889175; 4.970322       1.5e-9; 3.2e-7
+//   horizontal-force-backward  1.362335e-5;             1.362075e-5;             1.9e-4; 8.0e-4
+//                              -3.749601e-6             -3.746597e-6             (3e-9 mm)
+//   vertical-force             0.2819664; 0.4651421     0.2819671; 0.4651433     2.3e-6; 2.5e-6
+//   pipe-height-uniform        1.749517e-5;             1.803257e-5;             3.1e-2; (2x)
+//                              4.073014e-7              -5.031386e-8             (5e-7 mm)
+//   pipe-height-graded         1.684699; 1.529626       1.684700; 1.529628       1.3e-7; 1.5e-6
+//   inchworm                   2.956816; 2.943385       2.956816; 2.943385       1.1e-7; 1.8e-10
+//   phase-difference           0.8043419; 0.7827113     0.8043419; 0.7827112     3.9e-8; 1.3e-7
+//   carangiform                3.591246; 3.611546       3.591256; 3.611521       2.9e-6; 7.0e-6
+//   inchworm-heavy             3.409858; 0.06103330     3.409860; 0.06104478     3.6e-7; 1.9e-4
 //
 // The largest change of a moving robot is the heavy inchworm's crawl in cycle 2,
-// 1.6e-4; the horizontal tap's second cycle changes by 5.5e-5. The two-cycle runs
-// match the committed three-cycle results to 1e-7 relative or better. The backward
+// 1.9e-4; the carangiform's is 7e-6 and the others' 3e-6 or less. The two-cycle runs
+// match the committed three-cycle results to 1.1e-6 relative or better. The backward
 // tap and the uniform pipe do not travel: their residues (1e-5 mm and 2e-5 mm) are
 // the integrator's rtol x the excursions that come back, which any solver change
 // moves, so they are pinned to absolute bounds that say "no travel", not to relative
 // tolerances.
 
-/// Relative tolerance of every pinned travel per cycle: 6x the largest change the
-/// convergence study above measured for a moving robot (the heavy inchworm's 1.6e-4;
-/// 18x or more for the others), and 100x below the 10 % a regression must not hide.
+/// Relative tolerance of every pinned travel per cycle: 5x the largest change the
+/// convergence study above measured for a moving robot (the heavy inchworm's 1.9e-4;
+/// 140x or more for the others), and 100x below the 10 % a regression must not hide.
 const PIN_REL: f64 = 1e-3;
 
 /// The committed travel per cycle of `gait-NAME` (three cycles), mm. The one place

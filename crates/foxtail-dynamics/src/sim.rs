@@ -622,8 +622,7 @@ pub fn simulate(
     ode.contact_events = sim.contact_events;
     ode.friction_unknowns = sim.friction_unknowns;
     let nf = model.n_free();
-    // the friction unknowns (held sticking) after the free state, with an absolute
-    // tolerance of a nanonewton (tips carry 1e-4 to 1e-1 N)
+    // the friction unknowns (held sticking) after the free state
     let mut y_start = y0[..(2 * nf).min(y0.len())].to_vec();
     y_start.resize(ode.dim(), 0.0);
     settings.atol.resize(ode.dim(), FRICTION_ATOL_N);
@@ -762,8 +761,12 @@ pub fn initial_state(model: &Model, q0: &[f64]) -> Vec<f64> {
 /// an accepted step ([`RadauSettings::jacobian_reuse_theta`]).
 pub const JACOBIAN_REUSE_THETA: f64 = 0.03;
 
-/// Absolute tolerance of the friction unknowns (held sticking), N.
-const FRICTION_ATOL_N: f64 = 1e-9;
+/// Absolute tolerance of the friction unknowns (held sticking), N: the scale of their
+/// Newton increments (they are not in the error estimate). Tips carry 1e-4 to 1e-1 N.
+/// Measured on the nine gaits (2026-12-18): the uniform pipe takes 1136 steps and
+/// 0.30 s at 1e-9 N, 940 and 0.21 s at 1e-8 N, 852 and 0.14 s at 1e-7 N and no fewer
+/// at 1e-6 N; every moving robot's travel per cycle moves by under 2e-6 relative.
+const FRICTION_ATOL_N: f64 = 1e-7;
 
 /// The reference (root) segment's x at time `t_s`, m, linearly interpolated between
 /// samples; None outside the sampled interval.

@@ -2,8 +2,8 @@
 //! stick damper in the right-hand side (off): the same physics, so the same answers
 //! to the integrator's tolerance, with the stuck phases cheaper for the Newton
 //! iteration (measured on the three-cycle gaits, 2026-12-18: the uniform pipe 2258 ->
-//! 1106 steps and 11294 -> 2957 Newton iterations, the inchworm 4042 -> 2919 and
-//! 9513 -> 5171, every gait's travel per cycle within 3e-6 relative or 1e-9 mm).
+//! 852 steps and 11294 -> 1507 Newton iterations, the inchworm 4042 -> 2945 and
+//! 9513 -> 5290, every moving robot's travel per cycle within 4e-6 relative).
 
 mod common;
 
