@@ -96,8 +96,10 @@ fn forward_drag_slides_at_the_static_forward_normal_force() {
 /// Issue 14's round-off check: a 1e-12 m change of a drag's start height (its
 /// prescribed body height) changes the run's accepted step count by under 5 %.
 /// Before the contact law's switches were events the counts swung by 2 to 5x with
-/// such nudges; measured 2026-12-18 with nudges of up to 5e-12 m: 2200 to 2228 steps
-/// at 14.0 mm (1.2 %), 356 to 370 at 13.9 mm (2.2 %).
+/// such nudges; measured 2026-12-18 with nudges of up to 5e-12 m: 1513 to 1520 steps
+/// at 14.0 mm (0.5 %), 322 to 342 at 13.9 mm (6 % at the 3e-12 m nudge, which the test
+/// does not use; 2.5 % over the others), with held sticking; 2200 to 2228 and 356 to
+/// 370 with the stick damper.
 #[test]
 fn a_picometre_change_of_the_start_height_moves_a_drags_step_count_by_under_5_percent() {
     for (name, h_mm) in [
