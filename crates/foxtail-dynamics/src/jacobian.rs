@@ -145,7 +145,7 @@ impl StructuredJacobian {
         self.residual_columns(model, t, y, acc, Some(&mut it.mass));
         std::mem::swap(&mut self.cols, &mut it.r);
         it.held.clear();
-        if self.pert.held() {
+        if self.pert.hold_sticking {
             self.friction_columns(model, t);
             let np = model.n_contact_points();
             it.held
@@ -170,9 +170,10 @@ impl StructuredJacobian {
         self.gf.clear();
         self.gf.resize(np, 1.0);
         let starts = first_points(model);
+        let mut deltas = vec![0.0; model.bristles.len()];
         for i in 0..link_colours(model) {
             let mut any = false;
-            let mut deltas = vec![0.0; model.bristles.len()];
+            deltas.fill(0.0);
             for (k, br) in model.bristles.iter().enumerate() {
                 let p = starts[k] + i;
                 if br.chain.n_links > i && self.holds(p) {

@@ -299,7 +299,7 @@ pub struct Workspace {
     /// point's kink of sat is rounded ([`ContactLaw::forces_in_mode_banded`]; the
     /// integrator's [`KinkBand::corner`]).
     pub corner_band: f64,
-    /// Held sticking ([`Workspace::held`]): the friction force of every contact point
+    /// Held sticking ([`Workspace::hold_sticking`]): the friction force of every contact point
     /// as an unknown, N, one per point in [`Model::contact_points`] order (the
     /// integrator's algebraic states). Empty: eq. 2's friction from the slip speed.
     pub friction_unknowns_n: Vec<f64>,
@@ -318,17 +318,11 @@ pub struct Workspace {
 }
 
 impl Workspace {
-    /// Whether the friction of sticking bristle points is held as an unknown.
-    #[inline]
-    pub fn held(&self) -> bool {
-        self.hold_sticking
-    }
-
     /// Whether contact point `p` in mode `mode` takes its friction from the unknown:
     /// a bristle point (joint or tip) pressing and sticking.
     #[inline]
     pub(crate) fn holds(&self, p: usize, mode: Option<ContactMode>) -> bool {
-        self.held()
+        self.hold_sticking
             && p >= self.first_bristle_point
             && matches!(mode, Some(m) if m.normal == foxtail_model::NormalMode::Pressing
                 && m.friction == foxtail_model::FrictionMode::Stick)
@@ -974,71 +968,38 @@ impl Model {
                 ws.vends[i] = vtip;
             }
 
-            // contact at the tip (eq. 1 and 2)
-            let mut fe = [0.0, 0.0];
+            // contact at the tip and, with joint contact, at the joints between links,
+            // by one law (eq. 1 and 2; a joint clear of its wall gets exactly zero, so
+            // runs where none touches are unchanged)
             let mut tipf = TipForces {
                 tip_m: tip,
                 tip_velocity_m_s: vtip,
                 ..TipForces::default()
             };
-            if self.contact_enabled {
-                if let Some(wall) = br.wall(lower, upper) {
-                    let band = ws.corner_band;
-                    let law = &br.contact;
-                    // a held sticking point: its friction is the unknown F, and its
-                    // equation mu_k N v + gamma F = 0 is eq. 2's linear piece
-                    let held_friction =
-                        |unknowns: &[f64], residuals: &mut [f64], i: usize, normal: f64, v: f64| {
-                            let f = unknowns[point + i];
-                            residuals[point + i] =
-                                law.mu_k * normal * v + law.characteristic_velocity_m_s * f;
-                            f
-                        };
-                    let mode = ws.modes.get(point + n - 1).copied();
+            if let (true, Some(wall)) = (self.contact_enabled, br.wall(lower, upper)) {
+                let law = &br.contact;
+                let first = if self.joint_contact { 0 } else { n - 1 };
+                for i in first..n {
+                    let p = point + i;
+                    let mode = ws.modes.get(p).copied();
+                    let (end, vend) = (ws.ends[i], ws.vends[i]);
                     let (normal, mut friction) =
-                        wall_contact(law, br.side, wall, tip, vtip, mode, band);
-                    if ws.holds(point + n - 1, mode) {
-                        friction = held_friction(
-                            &ws.friction_unknowns_n,
-                            &mut ws.friction_residuals,
-                            n - 1,
-                            normal,
-                            vtip[0],
-                        );
+                        wall_contact(law, br.side, wall, end, vend, mode, ws.corner_band);
+                    if ws.holds(p, mode) {
+                        // a held sticking point: its friction is the unknown F, and its
+                        // equation mu_k N v + gamma F = 0 is eq. 2's linear piece
+                        friction = ws.friction_unknowns_n[p];
+                        ws.friction_residuals[p] = law.mu_k * normal * vend[0]
+                            + law.characteristic_velocity_m_s * friction;
                     }
-                    fe = [friction, side * normal];
-                    tipf.normal_force_n = normal;
-                    tipf.friction_force_n = friction;
-                    // the joints between links, by the same law (a joint clear of its
-                    // wall gets exactly zero, so runs where none touches are unchanged)
-                    if self.joint_contact {
-                        for i in 0..n - 1 {
-                            let mode = ws.modes.get(point + i).copied();
-                            let (nj, mut fj) = wall_contact(
-                                law,
-                                br.side,
-                                wall,
-                                ws.ends[i],
-                                ws.vends[i],
-                                mode,
-                                band,
-                            );
-                            if ws.holds(point + i, mode) {
-                                fj = held_friction(
-                                    &ws.friction_unknowns_n,
-                                    &mut ws.friction_residuals,
-                                    i,
-                                    nj,
-                                    ws.vends[i][0],
-                                );
-                            }
-                            ws.fends[i] = [fj, side * nj];
-                        }
+                    ws.fends[i] = [friction, side * normal];
+                    if i == n - 1 {
+                        tipf.normal_force_n = normal;
+                        tipf.friction_force_n = friction;
                     }
                 }
             }
             point += n;
-            ws.fends[n - 1] = fe;
             ws.tips[k] = tipf;
 
             // generalised forces on the links: gravity, velocity products, and the wall

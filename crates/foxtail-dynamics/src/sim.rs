@@ -204,19 +204,27 @@ impl<'a> RobotOde<'a> {
         if !self.holds_friction() {
             return;
         }
-        let nf = self.model.n_free();
         for (i, m) in new.iter_mut().enumerate() {
             let (p, old) = (&self.points[i], self.modes[i]);
-            let Some(law) = p.law else { continue };
             if !self.ws.holds(i, Some(old)) || m.normal != NormalMode::Pressing {
                 continue;
             }
-            let normal = law.forces_in_mode(*m, p.d_m, p.d_rate_m_s, p.v_m_s).0;
-            if normal > 0.0 {
-                let v = -law.characteristic_velocity_m_s * y[2 * nf + i] / (law.mu_k * normal);
+            if let (Some(law), Some(v)) = (p.law, self.held_slip_speed(i, *m, y)) {
                 m.friction = law.classify(p.d_m, p.d_rate_m_s, v).friction;
             }
         }
+    }
+
+    /// The slip speed a held point's friction unknown stands for on the stick piece
+    /// of `mode`, v = -gamma F / (mu_k N), m/s (its equation makes the two equal);
+    /// None where the point has no law or its piece's normal force is not positive.
+    fn held_slip_speed(&self, i: usize, mode: ContactMode, y: &[f64]) -> Option<f64> {
+        let p = &self.points[i];
+        let law = p.law?;
+        let normal = law.forces_in_mode(mode, p.d_m, p.d_rate_m_s, p.v_m_s).0;
+        let nf = self.model.n_free();
+        (normal > 0.0)
+            .then(|| -law.characteristic_velocity_m_s * y[2 * nf + i] / (law.mu_k * normal))
     }
 
     /// Accelerations at (t, y) into `acc`, the factorised mass matrix left in `ws`;
@@ -385,16 +393,13 @@ impl OdeSystem for RobotOde<'_> {
         self.model
             .contact_points(t, y, &mut self.kin, &mut self.points);
         let per = foxtail_model::contact::SWITCHING_PER_POINT;
-        let nf = self.model.n_free();
         for (i, (p, m)) in self.points.iter().zip(&self.modes).enumerate() {
             let mut p = *p;
-            if let (true, Some(law)) = (self.ws.holds(i, Some(*m)), p.law) {
-                // a held point leaves the stick piece where its friction unknown leaves
-                // the cone: sat = -F / (mu_k N) = +-1 (eq. 2's v / gamma on its piece)
-                let normal = law.forces_in_mode(*m, p.d_m, p.d_rate_m_s, p.v_m_s).0;
-                if normal > 0.0 {
-                    p.v_m_s =
-                        -law.characteristic_velocity_m_s * y[2 * nf + i] / (law.mu_k * normal);
+            // a held point leaves the stick piece where its friction unknown leaves the
+            // cone: sat = -F / (mu_k N) = +-1 (eq. 2's v / gamma on its piece)
+            if self.ws.holds(i, Some(*m)) {
+                if let Some(v) = self.held_slip_speed(i, *m, y) {
+                    p.v_m_s = v;
                 }
             }
             g[per * i..per * (i + 1)].copy_from_slice(&p.switching(*m, self.kink_band));
@@ -737,7 +742,7 @@ pub fn simulate(
             Run {
                 samples,
                 states,
-                y_end: f.y[..2 * nf.min(f.y.len() / 2)].to_vec(),
+                y_end: f.y[..2 * nf].to_vec(),
                 report: RunReport::from_stats(&f.stats, wall, f.t, err.to_string()),
                 error: Some(err),
                 tip_events,

@@ -7,6 +7,24 @@ use foxtail_statics::minimize::{Energy, EnergyKind};
 use foxtail_statics::system::{EquilibriumSystem, NormalMode, TangentialMode};
 use proptest::prelude::*;
 
+/// The `mode`-th (0..9) of the normal x tangential modes: root at `h` (penalty,
+/// rigid) or a dead load `dead_n`; sliding either way or pinned.
+fn modes(mode: usize, h: f64, dead_n: f64) -> (NormalMode, TangentialMode) {
+    let normal = [
+        NormalMode::Penalty { body_height_m: h },
+        NormalMode::Rigid { body_height_m: h },
+        NormalMode::Dead {
+            normal_force_n: dead_n,
+        },
+    ][mode / 3];
+    let tangential = [
+        TangentialMode::Ratio(0.4),
+        TangentialMode::Ratio(-0.4),
+        TangentialMode::Pinned { tip_dx_m: -2e-3 },
+    ][mode % 3];
+    (normal, tangential)
+}
+
 fn setup(n: usize) -> foxtail_model::BristleSetup {
     let mut c = BristleSetupConfig::table1();
     c.bristle.n_links = n as i64;
@@ -26,8 +44,7 @@ proptest! {
     ) {
         let s = setup(n);
         let h = height_mm * 1e-3;
-        let normal = [NormalMode::Penalty { body_height_m: h }, NormalMode::Rigid { body_height_m: h }, NormalMode::Dead { normal_force_n: extra[0] }][mode / 3];
-        let tangential = [TangentialMode::Ratio(0.4), TangentialMode::Ratio(-0.4), TangentialMode::Pinned { tip_dx_m: -2e-3 }][mode % 3];
+        let (normal, tangential) = modes(mode, h, extra[0]);
         let sys = EquilibriumSystem::new(&s, normal, tangential);
         let dim = sys.dim();
         let mut z: Vec<f64> = angles[..n].to_vec();
@@ -68,8 +85,7 @@ proptest! {
     ) {
         let s = setup(n);
         let h = height_mm * 1e-3;
-        let normal = [NormalMode::Penalty { body_height_m: h }, NormalMode::Rigid { body_height_m: h }, NormalMode::Dead { normal_force_n: extra[0] }][mode / 3];
-        let tangential = [TangentialMode::Ratio(0.4), TangentialMode::Ratio(-0.4), TangentialMode::Pinned { tip_dx_m: -2e-3 }][mode % 3];
+        let (normal, tangential) = modes(mode, h, extra[0]);
         let sys = EquilibriumSystem::new(&s, normal, tangential);
         let dim = sys.dim();
         let mut z: Vec<f64> = angles[..n].to_vec();
