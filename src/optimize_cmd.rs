@@ -404,10 +404,16 @@ fn print_summary(
     out: &Path,
 ) {
     let n = r.search.history.len();
+    // two rates: this run's designs over its whole wall time (the re-checks, the
+    // print-tolerance analysis and the files included), and all the history's designs
+    // over the search's wall time (summed over the processes that drove it, so a
+    // resumed run counts the same), which is what a change to the dynamics or the
+    // search moves; the analysis' prints are not designs
     let rate = if fresh > 0 {
         format!(
-            "{fresh} evaluated in this run, {:.2} designs/s",
-            fresh as f64 / wall_s.max(1e-9)
+            "{fresh} evaluated in this run, {:.2} designs/s; {:.2} designs/s of search",
+            fresh as f64 / wall_s.max(1e-9),
+            n as f64 / r.search.wall_time_s.max(1e-9)
         )
     } else {
         "all answered from the checkpoints".into()

@@ -556,55 +556,66 @@ impl BlockIteration {
             }
         }
         // R_q r1 by columns: a bristle's column touches its own rows, its touching
-        // neighbours' (the rows of its block) and the body's
+        // neighbours' (the rows of its block) and the body's. Slices cut to each run of
+        // rows first, so the loops carry no bounds checks; every entry of `out` takes
+        // its terms in the same order as a loop over the columns and then the rows.
+        let body = &self.body;
         for blk in &self.clusters {
             for &k in blk {
                 let (f0, n) = self.bristles[k];
-                for j in f0..f0 + n {
-                    let x = r1[j];
+                for (j, &x) in (f0..f0 + n).zip(&r1[f0..f0 + n]) {
                     let col = &self.r[j * nf..(j + 1) * nf];
                     for &m in blk {
                         let (g0, gn) = self.bristles[m];
-                        for i in g0..g0 + gn {
-                            out[i] += x * col[i];
-                        }
+                        axpy(&mut out[g0..g0 + gn], x, &col[g0..g0 + gn]);
                     }
-                    for &a in &self.body {
+                    for &a in body {
                         out[a] += x * col[a];
                     }
                 }
             }
         }
-        for &b in &self.body {
+        for &b in body {
             let x = r1[b];
-            let col = &self.r[b * nf..(b + 1) * nf];
-            for (o, &c) in out.iter_mut().zip(col) {
-                *o += x * c;
-            }
+            axpy(&mut out[..nf], x, &self.r[b * nf..(b + 1) * nf]);
         }
         // lambda M r2
         let mbb = &self.mass.mbb;
-        for (r, &a) in self.body.iter().enumerate() {
+        for (r, &a) in body.iter().enumerate() {
             let mut s = T::ZERO;
-            for (c, &b) in self.body.iter().enumerate() {
-                s += r2[b] * mbb[r * nbf + c];
+            for (&b, &m) in body.iter().zip(&mbb[r * nbf..(r + 1) * nbf]) {
+                s += r2[b] * m;
             }
             out[a] += lambda * s;
         }
+        let r2b = &mut [T::ZERO; 8][..];
+        let nbf8 = nbf.min(8);
+        for (c, &b) in body.iter().take(nbf8).enumerate() {
+            r2b[c] = r2[b];
+        }
         for (k, &(f0, n)) in self.bristles.iter().enumerate() {
-            let (mkk, mkb) = (&self.mass.mkk[k], &self.mass.mkb[k]);
+            let (mkk, mkb) = (&self.mass.mkk[k][..n * n], &self.mass.mkb[k][..n * nbf]);
+            let r2k = &r2[f0..f0 + n];
             for i in 0..n {
                 let mut s = T::ZERO;
-                for j in 0..n {
-                    s += r2[f0 + j] * mkk[i * n + j];
+                for (&x, &m) in r2k.iter().zip(&mkk[i * n..(i + 1) * n]) {
+                    s += x * m;
                 }
-                for (c, &b) in self.body.iter().enumerate() {
-                    s += r2[b] * mkb[i * nbf + c];
+                let mrow = &mkb[i * nbf..(i + 1) * nbf];
+                if nbf <= 8 {
+                    for (&x, &m) in r2b[..nbf].iter().zip(mrow) {
+                        s += x * m;
+                    }
+                } else {
+                    for (&b, &m) in body.iter().zip(mrow) {
+                        s += r2[b] * m;
+                    }
                 }
                 out[f0 + i] += lambda * s;
                 // the body rows: M_bk r2_k = M_kb^T r2_k
-                for (c, &b) in self.body.iter().enumerate() {
-                    out[b] += lambda * (r2[f0 + i] * mkb[i * nbf + c]);
+                let x = r2k[i];
+                for (&b, &m) in body.iter().zip(mrow) {
+                    out[b] += lambda * (x * m);
                 }
             }
         }
@@ -698,6 +709,15 @@ impl BlockIteration {
         }
         self.complex = lu;
         self.cr = r;
+    }
+}
+
+/// `y += x c` entry by entry (the slices of one length), the iteration solves' inner
+/// loop.
+#[inline(always)]
+fn axpy<T: Scalar>(y: &mut [T], x: T, c: &[f64]) {
+    for (y, &c) in y.iter_mut().zip(c) {
+        *y += x * c;
     }
 }
 

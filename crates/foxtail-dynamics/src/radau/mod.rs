@@ -175,6 +175,7 @@ mod settings;
 mod stepper;
 mod system;
 mod tableau;
+mod trace;
 mod work;
 
 #[cfg(test)]
@@ -183,6 +184,7 @@ mod tests;
 pub use report::{Control, Failure, IntegrationError, IntegrationStats, Solution};
 pub use settings::RadauSettings;
 pub use system::OdeSystem;
+pub use trace::STEP_TRACE_ENV;
 
 use settings::invalid;
 use stepper::Stepper;

@@ -27,6 +27,10 @@ pub struct RadauSettings {
     /// Jacobians are expensive (large `n` with finite differences); a negative value
     /// recomputes the Jacobian after every step.
     pub jacobian_reuse_theta: f64,
+    /// A file to append the per-attempt step trace to ([`super::STEP_TRACE_ENV`]);
+    /// default: the path in the environment variable `FOXTAIL_STEP_TRACE`, if set.
+    /// It changes nothing the integrator computes.
+    pub step_trace: Option<std::path::PathBuf>,
 }
 
 impl Default for RadauSettings {
@@ -40,6 +44,7 @@ impl Default for RadauSettings {
             max_steps: 10_000_000,
             max_newton_iterations: 7,
             jacobian_reuse_theta: 0.001,
+            step_trace: std::env::var_os(super::STEP_TRACE_ENV).map(Into::into),
         }
     }
 }

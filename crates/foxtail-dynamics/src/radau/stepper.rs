@@ -12,6 +12,7 @@ use super::report::{Control, IntegrationError, IntegrationStats, Solution};
 use super::settings::RadauSettings;
 use super::system::OdeSystem;
 use super::tableau::{Coeffs, Shifts};
+use super::trace::StepTrace;
 use super::work::{all_finite, Work};
 
 /// The state of one [`integrate`] run between step attempts: the system, the accepted
@@ -63,6 +64,8 @@ pub(super) struct Stepper<'a, S: OdeSystem> {
     attempts: usize,
     /// What the next attempt must redo first.
     need: Need,
+    /// The per-attempt trace, when the settings ask for one.
+    trace: Option<StepTrace>,
 }
 
 impl<'a, S: OdeSystem> Stepper<'a, S> {
@@ -111,6 +114,7 @@ impl<'a, S: OdeSystem> Stepper<'a, S> {
             nsing: 0,
             attempts: 0,
             need: Need::Jacobian,
+            trace: StepTrace::open(settings.step_trace.as_deref()),
         }
     }
 
@@ -281,6 +285,9 @@ impl<'a, S: OdeSystem> Stepper<'a, S> {
         match newton.outcome {
             Newton::Converged => {}
             Newton::Failed | Newton::Slow(_) => {
+                if let Some(tr) = &mut self.trace {
+                    tr.newton_failure(t, h, newton.iterations, self.first);
+                }
                 self.stats.newton_failures += 1;
                 self.h *= match newton.outcome {
                     Newton::Slow(f) => f,
@@ -304,6 +311,20 @@ impl<'a, S: OdeSystem> Stepper<'a, S> {
             refine,
             &mut self.stats,
         );
+        if let Some(tr) = &mut self.trace {
+            let nd = self.nd;
+            let half = self.sys.second_order_half();
+            tr.attempt(
+                t,
+                h,
+                err,
+                newton.iterations,
+                self.first,
+                &self.w.ftmp[..nd],
+                &self.w.scal[..nd],
+                half,
+            );
+        }
         let (quot, hnew) =
             controller::proposal(err, newton.iterations, self.newton.max_iterations, h);
         if err < 1.0 {
@@ -499,6 +520,9 @@ impl<'a, S: OdeSystem> Stepper<'a, S> {
         self.t = te;
         let t = te;
         self.stats.events += 1;
+        if let Some(tr) = &mut self.trace {
+            tr.event(te);
+        }
         self.sys.lock_modes(t, &self.y);
         self.sys.consistent_algebraic(t, &mut self.y);
         self.sys.switching(t, &self.y, &mut self.g_old);

@@ -873,3 +873,79 @@ fn stiff_chain_with_200_states() {
         assert_eq!(sol.stats.jacobian_evals, 1);
     }
 }
+
+/// `y' = 1` below `y = 1` and `y' = -y` above it: one event, at `t = 1`.
+struct Kink {
+    above: bool,
+}
+
+impl OdeSystem for Kink {
+    fn dim(&self) -> usize {
+        1
+    }
+    fn rhs(&mut self, _t: f64, y: &[f64], dy: &mut [f64]) {
+        dy[0] = if self.above { -y[0] } else { 1.0 };
+    }
+    fn n_switching(&self) -> usize {
+        1
+    }
+    fn lock_modes(&mut self, _t: f64, y: &[f64]) {
+        self.above = y[0] >= 1.0 - 1e-12;
+    }
+    fn switching(&mut self, _t: f64, y: &[f64], g: &mut [f64]) {
+        // above: never leaves; below: until y reaches 1
+        g[0] = if self.above { 1.0 } else { 1.0 - y[0] };
+    }
+}
+
+#[test]
+fn the_step_trace_has_a_line_per_attempt_and_event_and_changes_nothing() {
+    let dir = std::env::temp_dir().join(format!("foxtail-step-trace-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("trace.csv");
+    let _ = std::fs::remove_file(&path);
+    let settings = |trace: Option<std::path::PathBuf>| RadauSettings {
+        step_trace: trace,
+        ..tol(1e-6, 1e-9)
+    };
+    let plain = run(&mut Kink { above: false }, &[0.0], 3.0, &settings(None)).unwrap();
+    let traced = run(
+        &mut Kink { above: false },
+        &[0.0],
+        3.0,
+        &settings(Some(path.clone())),
+    )
+    .unwrap();
+    // y(3) = exp(-2): the kink was located
+    assert!((plain.y[0] - (-2.0f64).exp()).abs() < 1e-6, "{:?}", plain.y);
+    assert_eq!(plain.y, traced.y);
+    assert_eq!(plain.stats, traced.stats);
+    let text = std::fs::read_to_string(&path).unwrap();
+    let mut lines = text.lines();
+    assert!(lines
+        .next()
+        .unwrap()
+        .starts_with("kind,t_s,h_s,outcome,err"));
+    let (mut attempts, mut events, mut accepted) = (0, 0, 0);
+    for l in lines {
+        let f: Vec<&str> = l.split(',').collect();
+        assert_eq!(f.len(), 9, "{l}");
+        match f[0] {
+            "attempt" => {
+                attempts += 1;
+                accepted += (f[3] == "accepted") as usize;
+            }
+            "event" => {
+                events += 1;
+                assert!((f[1].parse::<f64>().unwrap() - 1.0).abs() < 1e-6, "{l}");
+            }
+            other => panic!("unknown kind {other}"),
+        }
+    }
+    let s = &traced.stats;
+    assert_eq!(events, 1);
+    assert_eq!(s.events, 1);
+    assert_eq!(accepted, s.steps);
+    assert_eq!(attempts, s.steps + s.rejected_steps + s.newton_failures);
+    let _ = std::fs::remove_dir_all(&dir);
+}
