@@ -1,17 +1,18 @@
 #!/usr/bin/env python3
 """Summarise a per-attempt step trace of the Radau integrator (README, "Where the
-attempts go").
+attempts go, and how far the targets are").
 
     FOXTAIL_STEP_TRACE=trace.csv foxtail simulate SCENARIO --out DIR
-    python3 scripts/step_trace.py trace.csv [--after 1e-4]
+    python3 scripts/step_trace.py trace.csv [--after 1e-4] [--run RUN]
 
 The trace (crates/foxtail-dynamics/src/radau/trace.rs) has one line per step attempt
-and per located event. Printed: the attempts by outcome; how they fall between events
-(the segments a restart begins); how many come within --after seconds of an event;
-how many there would be if every segment were crossed at the largest step accepted
-in it (a bound on what any restart rule could save); which states set the error
-(positions or velocities, and the most frequent indices); and the accepted step
-sizes.
+and per located event, tagged with the integration it belongs to (`run`). Each
+integration is summarised on its own (--run picks one): the attempts by outcome; how
+they fall between events (the stretches a restart begins); how many come within
+--after seconds of an event; how many there would be if every stretch were crossed at
+the largest step accepted in it (a bound on what any restart rule could save); which
+states set the error (positions or velocities, and the most frequent indices); and
+the accepted step sizes.
 """
 import argparse
 import collections
@@ -25,19 +26,7 @@ def quantiles(v, qs=(0.1, 0.25, 0.5, 0.75, 0.9)):
     return [s[min(len(s) - 1, int(q * len(s)))] for q in qs] if s else []
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("trace")
-    ap.add_argument("--after", type=float, default=1e-4,
-                    help="count the attempts within this many seconds after an event")
-    a = ap.parse_args()
-    try:
-        with open(a.trace) as f:
-            rows = list(csv.DictReader(f))
-    except OSError as e:
-        sys.exit(f"{a.trace}: {e.strerror}")
-    if not rows:
-        sys.exit(f"{a.trace}: empty trace")
+def summarise(rows, after):
     segments = [[]]
     starts = [float(rows[0]["t_s"])]
     for r in rows:
@@ -46,26 +35,32 @@ def main():
             starts.append(float(r["t_s"]))
         else:
             segments[-1].append(r)
-    ends = starts[1:] + [max(float(r["t_s"]) + float(r["h_s"] or 0) for r in rows if r["kind"] == "attempt")]
     att = [r for s in segments for r in s]
+    if not att:
+        print("no attempts")
+        return
+    last = max(float(r["t_s"]) + float(r["h_s"]) for r in att if r["outcome"] == "accepted") \
+        if any(r["outcome"] == "accepted" for r in att) else starts[-1]
+    ends = starts[1:] + [last]
     out = collections.Counter(r["outcome"] for r in att)
     first_rej = sum(1 for r in att if r["outcome"] == "rejected" and r["first"] == "1")
     print(f"attempts {len(att)}: accepted {out['accepted']}, rejected {out['rejected']} "
           f"({first_rej} of them first steps after a start or an event), Newton failures {out['newton']}")
     lens = [len(s) for s in segments]
-    print(f"events {len(segments) - 1}; attempts per segment between events: mean {statistics.mean(lens):.1f}, "
+    print(f"events {len(segments) - 1}; attempts per stretch between events: mean {statistics.mean(lens):.1f}, "
           f"median {statistics.median(lens):.0f}")
     gaps = [e - s for s, e in zip(starts, ends)]
-    print("segment durations, s (10/25/50/75/90 %):", " ".join(f"{g:.3g}" for g in quantiles(gaps)))
-    near = sum(1 for s, seg in zip(starts, segments) for r in seg if float(r["t_s"]) - s < a.after)
-    print(f"attempts within {a.after:g} s after an event (or the start): {near} ({100 * near / len(att):.0f} %)")
+    print("stretch durations, s (10/25/50/75/90 %):", " ".join(f"{g:.3g}" for g in quantiles(gaps)))
+    near = sum(1 for s, seg in zip(starts, segments) for r in seg if float(r["t_s"]) - s < after)
+    print(f"attempts within {after:g} s after an event (or the start): {near} ({100 * near / len(att):.0f} %)")
     bound = 0.0
     for s, e, seg in zip(starts, ends, segments):
         hs = [float(r["h_s"]) for r in seg if r["outcome"] == "accepted"]
         if hs:
             bound += max(1.0, (e - s) / max(hs))
-    print(f"attempts if every segment were crossed at its largest accepted step: {bound:.0f} "
-          f"({len(att) / bound:.2f}x fewer)")
+    if bound > 0:
+        print(f"attempts if every stretch were crossed at its largest accepted step: {bound:.0f} "
+              f"({len(att) / bound:.2f}x fewer)")
     acc = [r for r in att if r["outcome"] == "accepted"]
     half = next((int(r["half"]) for r in acc if r["half"]), None)
     if half is not None:
@@ -75,6 +70,34 @@ def main():
     print("most frequent largest-error states (index: steps):", ", ".join(f"{i}: {n}" for i, n in top))
     hs = [float(r["h_s"]) for r in acc]
     print("accepted steps, s (10/25/50/75/90 %):", " ".join(f"{h:.3g}" for h in quantiles(hs)))
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("trace")
+    ap.add_argument("--after", type=float, default=1e-4,
+                    help="count the attempts within this many seconds after an event")
+    ap.add_argument("--run", help="summarise only this integration (the run column)")
+    a = ap.parse_args()
+    try:
+        with open(a.trace) as f:
+            # a header written twice (two processes starting one file) is skipped
+            rows = [r for r in csv.DictReader(f) if r["kind"] != "kind"]
+    except OSError as e:
+        sys.exit(f"{a.trace}: {e.strerror}")
+    runs = collections.OrderedDict()
+    for r in rows:
+        runs.setdefault(r["run"], []).append(r)
+    if a.run is not None:
+        if a.run not in runs:
+            sys.exit(f"{a.trace}: no run {a.run} (runs: {', '.join(runs)})")
+        runs = {a.run: runs[a.run]}
+    if not runs:
+        sys.exit(f"{a.trace}: empty trace")
+    for i, (run, rs) in enumerate(runs.items()):
+        if len(runs) > 1:
+            print(("\n" if i else "") + f"run {run}:")
+        summarise(rs, a.after)
 
 
 if __name__ == "__main__":

@@ -922,27 +922,27 @@ fn the_step_trace_has_a_line_per_attempt_and_event_and_changes_nothing() {
     assert_eq!(plain.stats, traced.stats);
     let text = std::fs::read_to_string(&path).unwrap();
     let mut lines = text.lines();
-    assert!(lines
-        .next()
-        .unwrap()
-        .starts_with("kind,t_s,h_s,outcome,err"));
+    assert_eq!(lines.next(), Some(super::trace::HEADER));
     let (mut attempts, mut events, mut accepted) = (0, 0, 0);
+    let mut runs = std::collections::BTreeSet::new();
     for l in lines {
         let f: Vec<&str> = l.split(',').collect();
-        assert_eq!(f.len(), 9, "{l}");
+        assert_eq!(f.len(), 10, "{l}");
+        runs.insert(f[1].to_string());
         match f[0] {
             "attempt" => {
                 attempts += 1;
-                accepted += (f[3] == "accepted") as usize;
+                accepted += (f[4] == "accepted") as usize;
             }
             "event" => {
                 events += 1;
-                assert!((f[1].parse::<f64>().unwrap() - 1.0).abs() < 1e-6, "{l}");
+                assert!((f[2].parse::<f64>().unwrap() - 1.0).abs() < 1e-6, "{l}");
             }
             other => panic!("unknown kind {other}"),
         }
     }
     let s = &traced.stats;
+    assert_eq!(runs.len(), 1, "one integration, one run tag: {runs:?}");
     assert_eq!(events, 1);
     assert_eq!(s.events, 1);
     assert_eq!(accepted, s.steps);
