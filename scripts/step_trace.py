@@ -3,7 +3,7 @@
 attempts go, and how far the targets are").
 
     FOXTAIL_STEP_TRACE=trace.csv foxtail simulate SCENARIO --out DIR
-    python3 scripts/step_trace.py trace.csv [--after 1e-4] [--run RUN]
+    python3 scripts/step_trace.py trace.csv [--after 1e-4] [--run RUN] [--summary DIR/summary.json]
 
 The trace (crates/foxtail-dynamics/src/radau/trace.rs) has one line per step attempt
 and per located event, tagged with the integration it belongs to (`run`). Each
@@ -12,11 +12,17 @@ they fall between events (the stretches a restart begins); how many come within
 --after seconds of an event; how many there would be if every stretch were crossed at
 the largest step accepted in it (a bound on what any restart rule could save); which
 states set the error (positions or velocities, and the most frequent indices); and
-the accepted step sizes.
+the accepted step sizes. With --summary (the simulate run's summary.json, whose
+contact_events list every bristle tip's switches), each event is matched by its time to
+the tip switch it is (stick, slip forward or backward, at the friction limit,
+touch-down, lift-off; `other`: a joint, a body corner or two bristles), and the
+attempts are counted by the kind of event that began their stretch.
 """
 import argparse
+import bisect
 import collections
 import csv
+import json
 import statistics
 import sys
 
@@ -26,7 +32,7 @@ def quantiles(v, qs=(0.1, 0.25, 0.5, 0.75, 0.9)):
     return [s[min(len(s) - 1, int(q * len(s)))] for q in qs] if s else []
 
 
-def summarise(rows, after):
+def summarise(rows, after, tips=None):
     segments = [[]]
     starts = [float(rows[0]["t_s"])]
     for r in rows:
@@ -70,6 +76,22 @@ def summarise(rows, after):
     print("most frequent largest-error states (index: steps):", ", ".join(f"{i}: {n}" for i, n in top))
     hs = [float(r["h_s"]) for r in acc]
     print("accepted steps, s (10/25/50/75/90 %):", " ".join(f"{h:.3g}" for h in quantiles(hs)))
+    if tips is not None:
+        times = [t for t, _ in tips]
+        by = collections.defaultdict(lambda: [0, 0, 0])  # events, attempts after, first rejected
+        for s, seg in list(zip(starts, segments))[1:]:
+            i = bisect.bisect_left(times, s - 1e-12 * max(1.0, abs(s)))
+            kind = next((tips[j][1] for j in range(max(0, i - 2), min(len(tips), i + 3))
+                         if abs(times[j] - s) <= 1e-12 * max(1.0, abs(s))), "other")
+            b = by[kind]
+            b[0] += 1
+            b[1] += len(seg)
+            b[2] += bool(seg) and seg[0]["outcome"] != "accepted"
+        print("by the event that began the stretch (kind: events, attempts until the next event, "
+              "first attempt not accepted):")
+        for kind, (n, m, r) in sorted(by.items(), key=lambda kv: -kv[1][1]):
+            print(f"  {kind}: {n} events, {m} attempts ({100 * m / len(att):.0f} %, {m / n:.1f} per event), "
+                  f"{r} first attempts not accepted")
 
 
 def main():
@@ -78,6 +100,7 @@ def main():
     ap.add_argument("--after", type=float, default=1e-4,
                     help="count the attempts within this many seconds after an event")
     ap.add_argument("--run", help="summarise only this integration (the run column)")
+    ap.add_argument("--summary", help="the run's summary.json: classify the events by its tip switches")
     a = ap.parse_args()
     try:
         with open(a.trace) as f:
@@ -94,10 +117,21 @@ def main():
         runs = {a.run: runs[a.run]}
     if not runs:
         sys.exit(f"{a.trace}: empty trace")
+    tips = None
+    if a.summary:
+        if len(runs) > 1:
+            sys.exit(f"{a.trace}: --summary needs one run (--run; runs: {', '.join(runs)})")
+        try:
+            with open(a.summary) as f:
+                events = json.load(f)["contact_events"]
+        except (OSError, KeyError, ValueError) as e:
+            sys.exit(f"{a.summary}: no contact_events ({e})")
+        tips = sorted((t, k[:-2]) for per in events.values() for k, ts in per.items()
+                      if k.endswith("_s") for t in ts)
     for i, (run, rs) in enumerate(runs.items()):
         if len(runs) > 1:
             print(("\n" if i else "") + f"run {run}:")
-        summarise(rs, a.after)
+        summarise(rs, a.after, tips)
 
 
 if __name__ == "__main__":

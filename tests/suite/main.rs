@@ -23,3 +23,4 @@ mod optimize;
 mod reproduce;
 mod slurm;
 mod statics_vs_drag;
+mod step_trace;
