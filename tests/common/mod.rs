@@ -11,6 +11,12 @@ pub const BIN: &str = env!("CARGO_BIN_EXE_foxtail");
 /// A cheap optimisation (few links, a short scenario) for the executor tests.
 pub const CONFIG: &str = "configs/optimize/cluster-test.json";
 
+/// The root package's folder (the repository): where configs/, results/ and scripts/
+/// are.
+pub fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
 /// Run the CLI with `args`.
 pub fn foxtail(args: &[&str]) -> Output {
     Command::new(BIN).args(args).output().expect("run foxtail")

@@ -3,13 +3,8 @@
 //! edited by hand, and a criterion estimate is carried into the file and the table
 //! unchanged (median and 95 % interval, converted from ns).
 
-use crate::common::tempdir;
-use std::path::Path;
+use crate::common::{root, tempdir};
 use std::process::{Command, Output};
-
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
 
 fn report(args: &[&str]) -> Output {
     Command::new("python3")

@@ -4,13 +4,8 @@
 //! and events that the run's own report counts, and matches every event to a tip
 //! switch of `summary.json`.
 
-use crate::common::{foxtail, tempdir, BIN};
-use std::path::Path;
+use crate::common::{foxtail, root, stderr, tempdir, BIN};
 use std::process::Command;
-
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
 
 /// The number after `label` in `text` (the first one).
 fn number_after(text: &str, label: &str) -> usize {
@@ -37,11 +32,7 @@ fn a_traced_drag_is_unchanged_and_its_summary_counts_what_the_run_reports() {
         "--out",
         plain.to_str().unwrap(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(out.status.success(), "{}", stderr(&out));
     let out = Command::new(BIN)
         .args([
             "simulate",
@@ -52,11 +43,7 @@ fn a_traced_drag_is_unchanged_and_its_summary_counts_what_the_run_reports() {
         .env("FOXTAIL_STEP_TRACE", &trace)
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(out.status.success(), "{}", stderr(&out));
     assert_eq!(
         std::fs::read(plain.join("timeseries.csv")).unwrap(),
         std::fs::read(traced.join("timeseries.csv")).unwrap(),
@@ -73,11 +60,7 @@ fn a_traced_drag_is_unchanged_and_its_summary_counts_what_the_run_reports() {
         .arg(&summary)
         .output()
         .expect("python3 runs scripts/step_trace.py");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(out.status.success(), "{}", stderr(&out));
     let text = String::from_utf8(out.stdout).unwrap();
     let count = |key: &str| report[key].as_u64().unwrap() as usize;
     assert_eq!(number_after(&text, "accepted"), count("steps"), "{text}");

@@ -588,11 +588,6 @@ impl BlockIteration {
             }
             out[a] += lambda * s;
         }
-        let r2b = &mut [T::ZERO; 8][..];
-        let nbf8 = nbf.min(8);
-        for (c, &b) in body.iter().take(nbf8).enumerate() {
-            r2b[c] = r2[b];
-        }
         for (k, &(f0, n)) in self.bristles.iter().enumerate() {
             let (mkk, mkb) = (&self.mass.mkk[k][..n * n], &self.mass.mkb[k][..n * nbf]);
             let r2k = &r2[f0..f0 + n];
@@ -602,14 +597,8 @@ impl BlockIteration {
                     s += x * m;
                 }
                 let mrow = &mkb[i * nbf..(i + 1) * nbf];
-                if nbf <= 8 {
-                    for (&x, &m) in r2b[..nbf].iter().zip(mrow) {
-                        s += x * m;
-                    }
-                } else {
-                    for (&b, &m) in body.iter().zip(mrow) {
-                        s += r2[b] * m;
-                    }
+                for (&b, &m) in body.iter().zip(mrow) {
+                    s += r2[b] * m;
                 }
                 out[f0 + i] += lambda * s;
                 // the body rows: M_bk r2_k = M_kb^T r2_k

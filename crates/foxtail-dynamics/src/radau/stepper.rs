@@ -114,7 +114,7 @@ impl<'a, S: OdeSystem> Stepper<'a, S> {
             nsing: 0,
             attempts: 0,
             need: Need::Jacobian,
-            trace: StepTrace::open(settings.step_trace.as_deref()),
+            trace: StepTrace::open(settings.step_trace.as_deref(), half),
         }
     }
 
@@ -313,17 +313,8 @@ impl<'a, S: OdeSystem> Stepper<'a, S> {
         );
         if let Some(tr) = &mut self.trace {
             let nd = self.nd;
-            let half = self.sys.second_order_half();
-            tr.attempt(
-                t,
-                h,
-                err,
-                newton.iterations,
-                self.first,
-                &self.w.ftmp[..nd],
-                &self.w.scal[..nd],
-                half,
-            );
+            let (e, scal) = (&self.w.ftmp[..nd], &self.w.scal[..nd]);
+            tr.attempt(t, h, err, newton.iterations, self.first, e, scal);
         }
         let (quot, hnew) =
             controller::proposal(err, newton.iterations, self.newton.max_iterations, h);

@@ -31,13 +31,16 @@ static RUNS: AtomicUsize = AtomicUsize::new(0);
 pub(super) struct StepTrace {
     out: File,
     run: String,
+    /// The `half` column: the system's positions, if it is second order.
+    half: String,
     line: String,
 }
 
 impl StepTrace {
-    /// The trace appending to `path`, if any (a file that cannot be opened is said
-    /// once on stderr and the run goes on untraced).
-    pub(super) fn open(path: Option<&Path>) -> Option<Self> {
+    /// The trace appending to `path`, if any, of a system with `half` positions if it
+    /// is second order (a file that cannot be opened is said once on stderr and the
+    /// run goes on untraced).
+    pub(super) fn open(path: Option<&Path>, half: Option<usize>) -> Option<Self> {
         let path = path?;
         match OpenOptions::new().create(true).append(true).open(path) {
             Ok(out) => {
@@ -48,6 +51,7 @@ impl StepTrace {
                         std::process::id(),
                         RUNS.fetch_add(1, Ordering::Relaxed)
                     ),
+                    half: half.map(|h| h.to_string()).unwrap_or_default(),
                     line: String::new(),
                 };
                 if trace.out.metadata().map(|m| m.len() == 0).unwrap_or(false) {
@@ -86,7 +90,6 @@ impl StepTrace {
         first: bool,
         e: &[f64],
         scal: &[f64],
-        half: Option<usize>,
     ) {
         let worst = e
             .iter()
@@ -99,11 +102,10 @@ impl StepTrace {
             )
             .0;
         let outcome = if err < 1.0 { "accepted" } else { "rejected" };
-        let half = half.map(|h| h.to_string()).unwrap_or_default();
         let _ = writeln!(
             self.line,
-            "attempt,{},{t:e},{h:e},{outcome},{err:e},{iterations},{},{worst},{half}",
-            self.run, first as u8
+            "attempt,{},{t:e},{h:e},{outcome},{err:e},{iterations},{},{worst},{}",
+            self.run, first as u8, self.half
         );
         self.flush();
     }
