@@ -18,11 +18,10 @@ use foxtail_optimize::search::{
 };
 use foxtail_optimize::OptimizeError;
 use indicatif::{ProgressBar, ProgressStyle};
-use plotters::style::RGBColor;
 use serde_json::{json, Value};
 
 use crate::output::{write_figure, write_json};
-use crate::plot::{self, series_color, Series};
+use crate::plot;
 use crate::UsageError;
 
 /// The bundled default optimisation config.
@@ -629,25 +628,13 @@ pub fn study_cmd(
             _ => Some((d.reference.objective?, d.cheap.as_ref()?.objective?)),
         })
         .collect();
-    let mut marks = Vec::new();
-    let span = pts.iter().map(|p| p.0).fold(f64::NEG_INFINITY, f64::max)
-        - pts.iter().map(|p| p.0).fold(f64::INFINITY, f64::min);
-    let d = 0.01 * span.max(1e-6);
-    for (x, y) in &pts {
-        marks.extend([(x - d, *y), (x + d, *y), (f64::NAN, f64::NAN)]);
-    }
-    let lo = pts
-        .iter()
-        .map(|p| p.0.min(p.1))
-        .fold(f64::INFINITY, f64::min);
-    let hi = pts
-        .iter()
-        .map(|p| p.0.max(p.1))
-        .fold(f64::NEG_INFINITY, f64::max);
     let (xl, yl) = match kind {
         "cycles" => (
             format!("objective over {long_cycles} cycles (mm per cycle)"),
-            format!("objective over {} cycles", problem.config.objective.cycles),
+            format!(
+                "objective over {} cycles (mm per cycle)",
+                problem.config.objective.cycles
+            ),
         ),
         _ => (
             "full dynamics (mm per cycle)".to_string(),
@@ -666,22 +653,15 @@ pub fn study_cmd(
             .map(|s| format!(", {s:.1}x cheaper"))
             .unwrap_or_default()
     );
-    let series = [
-        Series {
-            label: "designs".into(),
-            points: marks,
-            color: series_color(0),
-            dashed: false,
-        },
-        Series {
-            label: "y = x".into(),
-            points: vec![(lo, lo), (hi, hi)],
-            color: RGBColor(120, 120, 120),
-            dashed: true,
-        },
-    ];
     write_figure(&out.join(format!("{kind}.svg")), |p| {
-        plot::line_svg(p, &title, &xl, &yl, &series)
+        plot::parity_svg(
+            p,
+            &title,
+            &xl,
+            &yl,
+            &pts,
+            &format!("designs ({})", pts.len()),
+        )
     })?;
     eprintln!(
         "optimize-study {kind}: Spearman {} on {} scored of {designs} designs; mean wall {:.2} s (reference) and {:.2} s ({}){}; wrote {}/{kind}.{{json,svg}}",

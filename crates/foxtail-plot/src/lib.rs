@@ -56,7 +56,7 @@ mod strip;
 pub use curves::{ratio_curves_svg, RatioCurves};
 pub use heatmap::heatmap;
 pub use histogram::histogram_svg;
-pub use series::{indexed_line_svg, line_svg, stacked_svg, two_panel_svg};
+pub use series::{indexed_line_svg, line_svg, parity_svg, stacked_svg, two_panel_svg};
 pub use shapes::{grouped_shapes_svg, shapes_svg, ShapeGroup};
 pub use strip::robot_strip;
 
@@ -842,6 +842,12 @@ mod tests {
         let p = dir.join("weird-line.svg");
         line_svg(&p, "", "", "", &weird).expect("weird line plot");
         assert_nonempty(&p);
+        let p = dir.join("weird-parity.svg");
+        let odd = [(f64::NAN, 1.0), (f64::INFINITY, 2.0), (1.0, 1e300), (2.0, -1e300)];
+        parity_svg(&p, "", "", "", &odd, "designs").expect("weird parity plot");
+        assert_nonempty(&p);
+        parity_svg(&p, "", "", "", &odd[..2], "designs").expect("parity plot without data");
+        assert!(std::fs::read_to_string(&p).unwrap().contains("no data"));
         let p = dir.join("weird-two.svg");
         two_panel_svg(&p, "", "", "", &weird, "", &weird, &markers).expect("weird two panel");
         assert_nonempty(&p);

@@ -11,9 +11,9 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::{
-    draw_centered_note, draw_err, draw_legend, draw_no_data, draw_runs, font, format_log_label,
-    format_value, linear, padded_log_range, padded_range, render_by_extension, runs, series_extent,
-    text_width, to_log, Bounds, Extent, Figure, LogAxis, Series, MARKER_COLOR,
+    draw_centered_note, draw_err, draw_legend, draw_legend_at, draw_no_data, draw_runs, font,
+    format_log_label, format_value, linear, padded_log_range, padded_range, render_by_extension,
+    runs, series_extent, text_width, to_log, Bounds, Extent, Figure, LogAxis, Series, MARKER_COLOR,
 };
 
 /// Size of the single-panel line-plot figure, in pixels.
@@ -102,6 +102,96 @@ fn line_plot(
         integer_x,
     };
     render_by_extension(path, LINE_SIZE, &figure)
+}
+
+/// Size of the parity figure, in pixels (square plot area, so y = x is the diagonal).
+const PARITY_SIZE: (u32, u32) = (760, 720);
+
+/// A parity plot: `points` `(x, y)` (e.g. a cheap estimate against the reference)
+/// as dots labelled `label` in the legend, over the dashed line y = x. Both axes
+/// share one range, padded by 5 % of the data's span on each side so no dot sits on
+/// the frame, and the diagonal runs across the whole plot under the dots. The legend
+/// stands at the lower right, which a parity plot leaves empty (its points lie along
+/// the diagonal).
+///
+/// The extension of `path` picks the backend: PNG for `.png`, SVG otherwise.
+/// Non-finite points are left out; a plot without finite points carries a "no data"
+/// caption.
+pub fn parity_svg(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    points: &[(f64, f64)],
+    label: &str,
+) -> Result<()> {
+    let figure = Parity {
+        title,
+        x_label,
+        y_label,
+        points,
+        label,
+    };
+    render_by_extension(path, PARITY_SIZE, &figure)
+}
+
+/// Arguments of [`parity_svg`].
+struct Parity<'a> {
+    title: &'a str,
+    x_label: &'a str,
+    y_label: &'a str,
+    points: &'a [(f64, f64)],
+    label: &'a str,
+}
+
+impl Figure for Parity<'_> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()> {
+        let finite: Vec<(f64, f64)> = self
+            .points
+            .iter()
+            .copied()
+            .filter(|(x, y)| x.is_finite() && y.is_finite())
+            .collect();
+        let mut ext = Extent::default();
+        for &(x, y) in &finite {
+            ext.add(x);
+            ext.add(y);
+        }
+        if ext.get().is_none() {
+            return draw_no_data(root, self.title);
+        }
+        root.fill(&WHITE).map_err(draw_err)?;
+        let r = padded_range(ext.get(), 0.05)?;
+        let (lo, hi) = (r.start, r.end);
+        let mut chart = ChartBuilder::on(root)
+            .caption(self.title, font(20.0))
+            .margin(15)
+            .x_label_area_size(50)
+            .y_label_area_size(80)
+            .build_cartesian_2d(r.clone(), r)
+            .map_err(draw_err)?;
+        let mut mesh = chart.configure_mesh();
+        house_mesh(&mut mesh, self.x_label, self.y_label, false);
+        mesh.draw().map_err(draw_err)?;
+        let grey = RGBColor(120, 120, 120).stroke_width(2);
+        chart
+            .draw_series(std::iter::once(DashedPathElement::new(
+                vec![(lo, lo), (hi, hi)],
+                8,
+                5,
+                grey,
+            )))
+            .map_err(draw_err)?
+            .label("y = x")
+            .legend(move |(x, y)| DashedPathElement::new(vec![(x, y), (x + 24, y)], 6, 4, grey));
+        let dot = super::series_color(0).filled();
+        chart
+            .draw_series(finite.iter().map(|&p| Circle::new(p, 4, dot)))
+            .map_err(draw_err)?
+            .label(self.label)
+            .legend(move |(x, y)| Circle::new((x + 12, y), 4, dot));
+        draw_legend_at(&mut chart, SeriesLabelPosition::LowerRight)
+    }
 }
 
 /// Stacked line-plot panels sharing the x axis (one per `(title, y label, series)`):
