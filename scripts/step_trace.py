@@ -4,6 +4,8 @@ attempts go, and how far the targets are").
 
     FOXTAIL_STEP_TRACE=trace.csv foxtail simulate SCENARIO --out DIR
     python3 scripts/step_trace.py trace.csv [--after 1e-4] [--run RUN] [--summary DIR/summary.json]
+    FOXTAIL_STEP_TRACE=trace.csv FOXTAIL_STEP_TRACE_GROUPS=groups.csv foxtail simulate ...
+    python3 scripts/step_trace.py trace.csv --groups groups.csv
 
 The trace (crates/foxtail-dynamics/src/radau/trace.rs) has one line per step attempt
 and per located event, tagged with the integration it belongs to (`run`). Each
@@ -17,6 +19,21 @@ contact_events list every bristle tip's switches), each event is matched by its 
 the tip switch it is (stick, slip forward or backward, at the friction limit,
 touch-down, lift-off; `other`: a joint, a body corner or two bristles), and the
 attempts are counted by the kind of event that began their stretch.
+
+With --groups (the per-group errors FOXTAIL_STEP_TRACE_GROUPS wrote: the RMS scaled
+error of the body and of each bristle at every attempt), it says which group set the
+error, and bounds what a multirate method could save (README, "Would a multirate
+method reach it"): each group stepping on its own with the integrator's controller
+(error ~ h^4, so over an accepted step of error err a group of error e needs
+(e / err)^(1/4) steps of its own, at least 1/8: a step may grow 8x), at a cost proportional to its size,
+with as many rejections in proportion as the run had, and nothing paid for coupling
+the groups. The group's error is taken relative to the step's own error (a group with
+the step's error takes the step's steps: the steps the error did not limit, at an
+event or a growth limit, stay as they were, and one group covering every state gives
+1x). "own norm" compares the group's RMS error with the run's (which keeps the run's
+tolerance: every group within it, the whole within it); "share" its part of the run's
+norm, sqrt(size / nd) e, which lets the whole reach sqrt(groups) times the run's error
+(optimistic).
 """
 import argparse
 import bisect
@@ -94,6 +111,45 @@ def summarise(rows, after, tips=None):
                   f"{r} first attempts not accepted")
 
 
+def group_bound(path, run):
+    """Print the --groups summary of `run` (None: the file's only run)."""
+    try:
+        with open(path) as f:
+            lines = [l.rstrip("\n").split(",") for l in f if l.strip()]
+    except OSError as e:
+        sys.exit(f"{path}: {e.strerror}")
+    heads = {l[1]: l[2:] for l in lines if l[0] == "groups"}
+    if run is None:
+        if len(heads) != 1:
+            sys.exit(f"{path}: {len(heads)} runs; pick one with --run ({', '.join(heads)})")
+        run = next(iter(heads))
+    if run not in heads:
+        sys.exit(f"{path}: no run {run} (runs: {', '.join(heads)})")
+    names = [h.split("[")[0] for h in heads[run]]
+    sizes = [int(h.split("[")[1].rstrip("]")) for h in heads[run]]
+    rows = [l for l in lines if l[0] == "attempt" and l[1] == run]
+    if not rows:
+        sys.exit(f"{path}: run {run} has no attempts")
+    nd = int(rows[0][6])
+    # per accepted attempt: its error and the groups'
+    acc = [(float(l[5]), [float(x) for x in l[7:]]) for l in rows if l[4] == "accepted"]
+    if not acc:
+        sys.exit(f"{path}: run {run} has no accepted attempts")
+    per_acc = len(rows) / len(acc)
+    dom = collections.Counter(max(range(len(names)), key=lambda g: sizes[g] * e[g] ** 2) for _, e in acc)
+    print(f"groups of run {run}: {', '.join(f'{n} ({s})' for n, s in zip(names, sizes))} "
+          f"of {nd} differential states")
+    print("group with the largest part of the error, accepted steps:",
+          ", ".join(f"{names[g]}: {k}" for g, k in dom.most_common()))
+    total = len(rows) * sum(sizes)
+    for label, w in (("own norm", lambda g: 1.0), ("share", lambda g: (sizes[g] / nd) ** 0.5)):
+        steps = [per_acc * sum(max((w(g) * e[g] / err) ** 0.25, 1 / 8) for err, e in acc if err > 0)
+                 for g in range(len(names))]
+        cost = sum(n * s for n, s in zip(steps, sizes))
+        print(f"multirate bound, {label}: {cost / total:.3f} of the single-rate cost ({total / cost:.2f}x); "
+              "attempts per group " + ", ".join(f"{n} {k:.0f}" for n, k in zip(names, steps)))
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("trace")
@@ -101,6 +157,7 @@ def main():
                     help="count the attempts within this many seconds after an event")
     ap.add_argument("--run", help="summarise only this integration (the run column)")
     ap.add_argument("--summary", help="the run's summary.json: classify the events by its tip switches")
+    ap.add_argument("--groups", help="the per-group errors (FOXTAIL_STEP_TRACE_GROUPS): the multirate bound")
     a = ap.parse_args()
     try:
         with open(a.trace) as f:
@@ -132,6 +189,8 @@ def main():
         if len(runs) > 1:
             print(("\n" if i else "") + f"run {run}:")
         summarise(rs, a.after, tips)
+    if a.groups:
+        group_bound(a.groups, a.run if a.run is not None else (next(iter(runs)) if len(runs) == 1 else None))
 
 
 if __name__ == "__main__":

@@ -322,6 +322,20 @@ impl OdeSystem for RobotOde<'_> {
         Some(self.model.n_free())
     }
 
+    fn state_groups(&self) -> Vec<(String, std::ops::Range<usize>)> {
+        // the free coordinates are the body's (segments, joints) first, then each
+        // bristle's links in order (Model::index)
+        let m = self.model;
+        let body = m.free_body.len();
+        let mut groups = vec![("body".to_string(), 0..body)];
+        groups.extend(m.bristles.iter().filter_map(|b| {
+            let f0 = m.free_of[b.offset]?;
+            Some((b.name.clone(), f0..f0 + b.chain.n_links))
+        }));
+        groups.retain(|(_, r)| !r.is_empty());
+        groups
+    }
+
     fn solves_iteration_matrices(&self) -> bool {
         self.structured_jacobian && self.block_iteration
     }

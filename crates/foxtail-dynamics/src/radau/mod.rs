@@ -184,7 +184,7 @@ mod tests;
 pub use report::{Control, Failure, IntegrationError, IntegrationStats, Solution};
 pub use settings::RadauSettings;
 pub use system::OdeSystem;
-pub use trace::STEP_TRACE_ENV;
+pub use trace::{STEP_TRACE_ENV, STEP_TRACE_GROUPS_ENV};
 
 use settings::invalid;
 use stepper::Stepper;

@@ -31,6 +31,11 @@ pub struct RadauSettings {
     /// default: the path in the environment variable `FOXTAIL_STEP_TRACE`, if set.
     /// It changes nothing the integrator computes.
     pub step_trace: Option<std::path::PathBuf>,
+    /// With the step trace on, a file to append each attempt's scaled error per
+    /// state group to ([`super::STEP_TRACE_GROUPS_ENV`], [`super::OdeSystem::state_groups`]);
+    /// default: the path in the environment variable `FOXTAIL_STEP_TRACE_GROUPS`, if
+    /// set. It changes nothing the integrator computes.
+    pub step_trace_groups: Option<std::path::PathBuf>,
 }
 
 impl Default for RadauSettings {
@@ -45,6 +50,7 @@ impl Default for RadauSettings {
             max_newton_iterations: 7,
             jacobian_reuse_theta: 0.001,
             step_trace: std::env::var_os(super::STEP_TRACE_ENV).map(Into::into),
+            step_trace_groups: std::env::var_os(super::STEP_TRACE_GROUPS_ENV).map(Into::into),
         }
     }
 }

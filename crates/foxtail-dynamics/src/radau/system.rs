@@ -42,6 +42,14 @@ pub trait OdeSystem {
     fn solve_real(&mut self, _x: &mut [f64]) {}
     /// Solve `(lambda - J) (re + i im) = b` in place.
     fn solve_complex(&mut self, _re: &mut [f64], _im: &mut [f64]) {}
+    /// Named groups of positions, for the step trace's per-group errors
+    /// ([`super::STEP_TRACE_GROUPS_ENV`]): each `(name, range)` covers positions
+    /// `range` of a second-order system and, through
+    /// [`OdeSystem::second_order_half`], the velocities that follow them (a
+    /// first-order system's ranges are its states). Default: none.
+    fn state_groups(&self) -> Vec<(String, std::ops::Range<usize>)> {
+        Vec::new()
+    }
     /// True when the caller asks the run to end now (a user's Ctrl-C): checked after
     /// every accepted step, so a run stops within one step of the request even where
     /// the samples are far apart in wall time (a stiff stretch); the integration then

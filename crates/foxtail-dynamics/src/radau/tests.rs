@@ -949,3 +949,71 @@ fn the_step_trace_has_a_line_per_attempt_and_event_and_changes_nothing() {
     assert_eq!(attempts, s.steps + s.rejected_steps + s.newton_failures);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// [`Chain`] as a second-order system whose masses fall into two named groups.
+struct GroupedChain(Chain);
+
+impl OdeSystem for GroupedChain {
+    fn dim(&self) -> usize {
+        self.0.dim()
+    }
+    fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
+        self.0.rhs(t, y, dy)
+    }
+    fn second_order_half(&self) -> Option<usize> {
+        Some(self.0.masses)
+    }
+    fn state_groups(&self) -> Vec<(String, std::ops::Range<usize>)> {
+        vec![("left".into(), 0..2), ("right".into(), 2..self.0.masses)]
+    }
+}
+
+#[test]
+fn the_groups_errors_make_up_each_attempts_error() {
+    let dir = std::env::temp_dir().join(format!("foxtail-step-groups-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (trace, groups) = (dir.join("trace.csv"), dir.join("groups.csv"));
+    let _ = std::fs::remove_file(&trace);
+    let _ = std::fs::remove_file(&groups);
+    let n = 6;
+    let mut sys = GroupedChain(Chain {
+        masses: n,
+        k_over_m: 1e4,
+        beta: 1e-3,
+        analytic: true,
+    });
+    let mut y0 = vec![0.0; 2 * n];
+    y0[0] = 1e-3;
+    let settings = RadauSettings {
+        step_trace: Some(trace.clone()),
+        step_trace_groups: Some(groups.clone()),
+        ..tol(1e-6, 1e-9)
+    };
+    let sol = run(&mut sys, &y0, 0.05, &settings).unwrap();
+    let text = std::fs::read_to_string(&groups).unwrap();
+    let mut lines = text.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    // positions 0..2 and their velocities 6..8; positions 2..6 and velocities 8..12
+    assert_eq!(&head[2..], ["left[4]", "right[8]"], "{head:?}");
+    let mut attempts = 0;
+    for l in lines {
+        let f: Vec<f64> = l.split(',').skip(5).map(|x| x.parse().unwrap()).collect();
+        let (err, nd) = (f[0], f[1]);
+        assert_eq!(nd, 12.0, "{l}");
+        let whole = ((4.0 * f[2] * f[2] + 8.0 * f[3] * f[3]) / nd).sqrt();
+        if err > 1e-10 {
+            assert!(
+                (whole - err).abs() <= 1e-12 * err,
+                "{l}: {whole} against {err}"
+            );
+        } else {
+            // RADAU5's floor on the error norm
+            assert!(whole <= 1e-10, "{l}");
+        }
+        attempts += 1;
+    }
+    let s = &sol.stats;
+    assert!(s.steps > 20, "{s:?}");
+    assert_eq!(attempts, s.steps + s.rejected_steps);
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -7,6 +7,15 @@
 //! written by one `write` to a file opened for appending, so the integrations of an
 //! optimizer's threads or of several processes interleave whole lines. It changes
 //! nothing the integrator computes.
+//!
+//! With [`super::RadauSettings::step_trace_groups`] (`FOXTAIL_STEP_TRACE_GROUPS`) too,
+//! each attempt whose error was estimated also appends a line to a second file: the
+//! RMS scaled error of each of the system's [`super::OdeSystem::state_groups`] (the
+//! robot's body and each bristle, positions and velocities together), whose squares,
+//! weighted by the groups' sizes, sum to the square of the attempt's `err` times the
+//! differential states where the groups cover them all (`err` is at least 1e-10,
+//! RADAU5's floor). `scripts/step_trace.py --groups` bounds a multirate method's
+//! saving with it (README, "Would a multirate method reach it"). Only with the trace on.
 
 use std::fmt::Write as _;
 use std::fs::{File, OpenOptions};
@@ -24,6 +33,17 @@ pub const STEP_TRACE_ENV: &str = "FOXTAIL_STEP_TRACE";
 /// follow).
 pub(super) const HEADER: &str = "kind,run,t_s,h_s,outcome,err,newton_iterations,first,worst,half";
 
+/// The environment variable that adds the per-group errors: the file to append them to.
+pub const STEP_TRACE_GROUPS_ENV: &str = "FOXTAIL_STEP_TRACE_GROUPS";
+
+/// The first field of the per-group file's header lines. Its lines: first, per traced
+/// integration, `groups,RUN,` and one
+/// `NAME[SIZE]` per group (SIZE: its differential states); then per attempt whose error
+/// was estimated `attempt,RUN,t_s,h_s,outcome,err,nd,` and the groups' RMS scaled
+/// errors in that order (`nd`: the differential states, over which `err` is the RMS).
+/// Lines carry their run, so parallel integrations may interleave them.
+const GROUPS_PREFIX: &str = "groups";
+
 /// Integrations traced so far by this process.
 static RUNS: AtomicUsize = AtomicUsize::new(0);
 
@@ -34,13 +54,42 @@ pub(super) struct StepTrace {
     /// The `half` column: the system's positions, if it is second order.
     half: String,
     line: String,
+    /// The per-group file, with the groups as differential-state index lists.
+    groups: Option<(File, Vec<Vec<usize>>)>,
+}
+
+/// The groups' differential states: a second-order system's group covers its
+/// positions `r` and the velocities `r + half`, all below `nd` (the algebraic states
+/// carry no error).
+fn group_states(
+    groups: &[(String, std::ops::Range<usize>)],
+    half: Option<usize>,
+    nd: usize,
+) -> Vec<Vec<usize>> {
+    groups
+        .iter()
+        .map(|(_, r)| {
+            let v = half.map(|m| r.clone().map(move |i| i + m));
+            r.clone()
+                .chain(v.into_iter().flatten())
+                .filter(|&i| i < nd)
+                .collect()
+        })
+        .collect()
 }
 
 impl StepTrace {
     /// The trace appending to `path`, if any, of a system with `half` positions if it
-    /// is second order (a file that cannot be opened is said once on stderr and the
-    /// run goes on untraced).
-    pub(super) fn open(path: Option<&Path>, half: Option<usize>) -> Option<Self> {
+    /// is second order, and its per-group errors to `groups_path`, if any, for the
+    /// system's `groups` over its `nd` differential states (a file that cannot be
+    /// opened is said once on stderr and the run goes on without it).
+    pub(super) fn open(
+        path: Option<&Path>,
+        half: Option<usize>,
+        groups_path: Option<&Path>,
+        groups: &[(String, std::ops::Range<usize>)],
+        nd: usize,
+    ) -> Option<Self> {
         let path = path?;
         match OpenOptions::new().create(true).append(true).open(path) {
             Ok(out) => {
@@ -53,11 +102,30 @@ impl StepTrace {
                     ),
                     half: half.map(|h| h.to_string()).unwrap_or_default(),
                     line: String::new(),
+                    groups: None,
                 };
                 if trace.out.metadata().map(|m| m.len() == 0).unwrap_or(false) {
                     trace.line.push_str(HEADER);
                     trace.line.push('\n');
                     trace.flush();
+                }
+                if let Some(gp) = groups_path {
+                    match OpenOptions::new().create(true).append(true).open(gp) {
+                        Ok(mut f) => {
+                            let states = group_states(groups, half, nd);
+                            let mut head = format!("{GROUPS_PREFIX},{}", trace.run);
+                            for ((name, _), st) in groups.iter().zip(&states) {
+                                let _ = write!(head, ",{name}[{}]", st.len());
+                            }
+                            head.push('\n');
+                            let _ = f.write_all(head.as_bytes());
+                            trace.groups = Some((f, states));
+                        }
+                        Err(e) => eprintln!(
+                            "step trace: cannot open {}: {e}; no per-group errors",
+                            gp.display()
+                        ),
+                    }
                 }
                 Some(trace)
             }
@@ -108,6 +176,21 @@ impl StepTrace {
             self.run, first as u8, self.half
         );
         self.flush();
+        if let Some((f, states)) = &mut self.groups {
+            let _ = write!(
+                self.line,
+                "attempt,{},{t:e},{h:e},{outcome},{err:e},{}",
+                self.run,
+                e.len()
+            );
+            for st in states.iter() {
+                let ss: f64 = st.iter().map(|&i| (e[i] / scal[i]).powi(2)).sum();
+                let _ = write!(self.line, ",{:e}", (ss / st.len().max(1) as f64).sqrt());
+            }
+            self.line.push('\n');
+            let _ = f.write_all(self.line.as_bytes());
+            self.line.clear();
+        }
     }
 
     /// A step attempt whose Newton iteration failed after `iterations`.
