@@ -141,6 +141,10 @@ def group_bound(path, run):
           f"of {nd} differential states")
     print("group with the largest part of the error, accepted steps:",
           ", ".join(f"{names[g]}: {k}" for g, k in dom.most_common()))
+    ratios = sorted(sorted(e)[len(e) // 2] / max(e) for _, e in acc if max(e) > 0)
+    if ratios:
+        print("the median group's RMS error over the largest group's, accepted steps (25/50/75 %):",
+              " ".join(f"{ratios[int(q * len(ratios))]:.3f}" for q in (0.25, 0.5, 0.75)))
     total = len(rows) * sum(sizes)
     for label, w in (("own norm", lambda g: 1.0), ("share", lambda g: (sizes[g] / nd) ** 0.5)):
         steps = [per_acc * sum(max((w(g) * e[g] / err) ** 0.25, 1 / 8) for err, e in acc if err > 0)
