@@ -843,7 +843,12 @@ mod tests {
         line_svg(&p, "", "", "", &weird).expect("weird line plot");
         assert_nonempty(&p);
         let p = dir.join("weird-parity.svg");
-        let odd = [(f64::NAN, 1.0), (f64::INFINITY, 2.0), (1.0, 1e300), (2.0, -1e300)];
+        let odd = [
+            (f64::NAN, 1.0),
+            (f64::INFINITY, 2.0),
+            (1.0, 1e300),
+            (2.0, -1e300),
+        ];
         parity_svg(&p, "", "", "", &odd, "designs").expect("weird parity plot");
         assert_nonempty(&p);
         parity_svg(&p, "", "", "", &odd[..2], "designs").expect("parity plot without data");
