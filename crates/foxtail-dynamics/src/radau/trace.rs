@@ -37,11 +37,11 @@ pub(super) const HEADER: &str = "kind,run,t_s,h_s,outcome,err,newton_iterations,
 pub const STEP_TRACE_GROUPS_ENV: &str = "FOXTAIL_STEP_TRACE_GROUPS";
 
 /// The first field of the per-group file's header lines. Its lines: first, per traced
-/// integration, `groups,RUN,` and one
-/// `NAME[SIZE]` per group (SIZE: its differential states); then per attempt whose error
-/// was estimated `attempt,RUN,t_s,h_s,outcome,err,nd,` and the groups' RMS scaled
-/// errors in that order (`nd`: the differential states, over which `err` is the RMS).
-/// Lines carry their run, so parallel integrations may interleave them.
+/// integration, `groups,RUN,` and one `NAME[SIZE]` per group (SIZE: its differential
+/// states); then per attempt whose error was estimated
+/// `attempt,RUN,t_s,h_s,outcome,err,nd,` and the groups' RMS scaled errors in that
+/// order (`nd`: the differential states, over which `err` is the RMS). Lines carry
+/// their run, so parallel integrations may interleave them.
 const GROUPS_PREFIX: &str = "groups";
 
 /// Integrations traced so far by this process.
