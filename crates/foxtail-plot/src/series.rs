@@ -104,7 +104,8 @@ fn line_plot(
     render_by_extension(path, LINE_SIZE, &figure)
 }
 
-/// Size of the parity figure, in pixels (square plot area, so y = x is the diagonal).
+/// Size of the parity figure, in pixels (a near-square plot area, so y = x runs close
+/// to the diagonal).
 const PARITY_SIZE: (u32, u32) = (760, 720);
 
 /// A parity plot: `points` `(x, y)` (e.g. a cheap estimate against the reference)
@@ -173,7 +174,7 @@ impl Figure for Parity<'_> {
         let mut mesh = chart.configure_mesh();
         house_mesh(&mut mesh, self.x_label, self.y_label, false);
         mesh.draw().map_err(draw_err)?;
-        let grey = RGBColor(120, 120, 120).stroke_width(2);
+        let grey = MARKER_COLOR.stroke_width(2);
         chart
             .draw_series(std::iter::once(DashedPathElement::new(
                 vec![(lo, lo), (hi, hi)],

@@ -86,11 +86,13 @@ impl<'a, S: OdeSystem> Stepper<'a, S> {
             tolerance: (10.0 * f64::EPSILON / w.rtol).max(0.03f64.min(w.rtol.sqrt())),
             reuse_theta: settings.jacobian_reuse_theta,
         };
-        let groups = if settings.step_trace.is_some() && settings.step_trace_groups.is_some() {
-            sys.state_groups()
-        } else {
-            Vec::new()
-        };
+        let trace = StepTrace::open(
+            settings.step_trace.as_deref(),
+            half,
+            settings.step_trace_groups.as_deref(),
+            || sys.state_groups(),
+            nd,
+        );
         Self {
             sys,
             settings,
@@ -119,13 +121,7 @@ impl<'a, S: OdeSystem> Stepper<'a, S> {
             nsing: 0,
             attempts: 0,
             need: Need::Jacobian,
-            trace: StepTrace::open(
-                settings.step_trace.as_deref(),
-                half,
-                settings.step_trace_groups.as_deref(),
-                &groups,
-                nd,
-            ),
+            trace,
         }
     }
 

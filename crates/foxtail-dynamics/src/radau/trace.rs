@@ -81,13 +81,14 @@ fn group_states(
 impl StepTrace {
     /// The trace appending to `path`, if any, of a system with `half` positions if it
     /// is second order, and its per-group errors to `groups_path`, if any, for the
-    /// system's `groups` over its `nd` differential states (a file that cannot be
-    /// opened is said once on stderr and the run goes on without it).
+    /// system's `groups` (asked for only then) over its `nd` differential states (a
+    /// file that cannot be opened is said once on stderr and the run goes on without
+    /// it).
     pub(super) fn open(
         path: Option<&Path>,
         half: Option<usize>,
         groups_path: Option<&Path>,
-        groups: &[(String, std::ops::Range<usize>)],
+        groups: impl FnOnce() -> Vec<(String, std::ops::Range<usize>)>,
         nd: usize,
     ) -> Option<Self> {
         let path = path?;
@@ -112,7 +113,8 @@ impl StepTrace {
                 if let Some(gp) = groups_path {
                     match OpenOptions::new().create(true).append(true).open(gp) {
                         Ok(mut f) => {
-                            let states = group_states(groups, half, nd);
+                            let groups = groups();
+                            let states = group_states(&groups, half, nd);
                             let mut head = format!("{GROUPS_PREFIX},{}", trace.run);
                             for ((name, _), st) in groups.iter().zip(&states) {
                                 let _ = write!(head, ",{name}[{}]", st.len());
