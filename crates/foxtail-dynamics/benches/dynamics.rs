@@ -241,9 +241,15 @@ fn evaluations(c: &mut Criterion) {
     let mut cold = RobotOde::new(&rb.built.model);
     cold.block_iteration = false;
     let mut sj_cold = vec![0.0; n * n];
+    // The Jacobian caches the point it evaluated the mass matrix at, so at one `t`
+    // every call after the first would reuse it: alternate between two times a
+    // nanosecond apart, so that each call evaluates the mass matrix and its factors.
+    let mut flip = false;
     c.bench_function("jacobian_structured_cold_robot_16x5", |b| {
         b.iter(|| {
-            assert!(cold.jacobian(black_box(t), black_box(&y), &mut sj_cold));
+            flip = !flip;
+            let at = if flip { t + 1e-9 } else { t };
+            assert!(cold.jacobian(black_box(at), black_box(&y), &mut sj_cold));
             black_box(&sj_cold);
         })
     });
