@@ -169,22 +169,23 @@ impl Figure for Parity<'_> {
             .margin(15)
             .x_label_area_size(50)
             .y_label_area_size(80)
-            .build_cartesian_2d(r.clone(), r)
+            .build_cartesian_2d(r.clone(), r.clone())
             .map_err(draw_err)?;
         let mut mesh = chart.configure_mesh();
         house_mesh(&mut mesh, self.x_label, self.y_label, false);
         mesh.draw().map_err(draw_err)?;
-        let grey = MARKER_COLOR.stroke_width(2);
-        chart
-            .draw_series(std::iter::once(DashedPathElement::new(
-                vec![(lo, lo), (hi, hi)],
-                8,
-                5,
-                grey,
-            )))
-            .map_err(draw_err)?
-            .label("y = x")
-            .legend(move |(x, y)| DashedPathElement::new(vec![(x, y), (x + 24, y)], 6, 4, grey));
+        let diagonal = Series {
+            label: "y = x".into(),
+            points: vec![(lo, lo), (hi, hi)],
+            color: MARKER_COLOR,
+            dashed: true,
+        };
+        draw_runs(
+            &mut chart,
+            &diagonal,
+            vec![diagonal.points.clone()],
+            &Bounds::new(&r, &r),
+        )?;
         let dot = super::series_color(0).filled();
         chart
             .draw_series(finite.iter().map(|&p| Circle::new(p, 4, dot)))

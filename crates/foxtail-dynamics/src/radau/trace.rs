@@ -78,6 +78,13 @@ fn group_states(
         .collect()
 }
 
+/// Write `line` to `out` with one call, so that parallel integrations interleave
+/// whole lines, and clear it (errors ignored: the trace must not stop a run).
+fn emit(out: &mut File, line: &mut String) {
+    let _ = out.write_all(line.as_bytes());
+    line.clear();
+}
+
 impl StepTrace {
     /// The trace appending to `path`, if any, of a system with `half` positions if it
     /// is second order, and its per-group errors to `groups_path`, if any, for the
@@ -120,7 +127,7 @@ impl StepTrace {
                                 let _ = write!(head, ",{name}[{}]", st.len());
                             }
                             head.push('\n');
-                            let _ = f.write_all(head.as_bytes());
+                            emit(&mut f, &mut head);
                             trace.groups = Some((f, states));
                         }
                         Err(e) => eprintln!(
@@ -141,11 +148,9 @@ impl StepTrace {
         }
     }
 
-    /// Write the line built in `self.line` with one call (errors ignored: the trace
-    /// must not stop a run).
+    /// Write the line built in `self.line` to the trace file ([`emit`]).
     fn flush(&mut self) {
-        let _ = self.out.write_all(self.line.as_bytes());
-        self.line.clear();
+        emit(&mut self.out, &mut self.line);
     }
 
     /// One step attempt from `t` of size `h` whose Newton iteration converged in
@@ -172,27 +177,31 @@ impl StepTrace {
             )
             .0;
         let outcome = if err < 1.0 { "accepted" } else { "rejected" };
-        let _ = writeln!(
+        // both files' lines begin with the same fields: the per-group line is built
+        // on them first, then cut back to them for the trace's own line
+        let _ = write!(
             self.line,
-            "attempt,{},{t:e},{h:e},{outcome},{err:e},{iterations},{},{worst},{}",
-            self.run, first as u8, self.half
+            "attempt,{},{t:e},{h:e},{outcome},{err:e}",
+            self.run
         );
-        self.flush();
         if let Some((f, states)) = &mut self.groups {
-            let _ = write!(
-                self.line,
-                "attempt,{},{t:e},{h:e},{outcome},{err:e},{}",
-                self.run,
-                e.len()
-            );
+            let common = self.line.len();
+            let _ = write!(self.line, ",{}", e.len());
             for st in states.iter() {
                 let ss: f64 = st.iter().map(|&i| (e[i] / scal[i]).powi(2)).sum();
                 let _ = write!(self.line, ",{:e}", (ss / st.len().max(1) as f64).sqrt());
             }
             self.line.push('\n');
+            // one write, so that parallel integrations interleave whole lines
             let _ = f.write_all(self.line.as_bytes());
-            self.line.clear();
+            self.line.truncate(common);
         }
+        let _ = writeln!(
+            self.line,
+            ",{iterations},{},{worst},{}",
+            first as u8, self.half
+        );
+        self.flush();
     }
 
     /// A step attempt whose Newton iteration failed after `iterations`.
